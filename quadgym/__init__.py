@@ -1,0 +1,1 @@
+"""quadgym: a quadrotor reinforcement-learning gym."""

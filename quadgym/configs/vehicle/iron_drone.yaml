@@ -1,0 +1,22 @@
+# The IRON DRONE quadrotor of the lecture notes (seed section 7), errata fixed (docs/errata.md).
+# Keys are the fields of quadgym.dynamics.QuadrotorParams; units are in the names.
+mass_kg: 2.677                 # with battery
+gravity_m_s2: 9.81
+arm_length_m: 0.31             # rotor to centre of mass
+ixx_kg_m2: 0.05527             # 2MR^2/5 + 2 l^2 m_r with R = 0.095 m (Errata 1: notes print 0.77005)
+iyy_kg_m2: 0.05527
+izz_kg_m2: 0.10332             # 2MR^2/5 + 4 l^2 m_r (Errata 1: notes print 0.8181)
+k_f_N_s2: 3.159610160717351e-4        # thrust F_i = k_f Omega_i^2
+k_m_Nm_s2: 9.834895862920147e-6       # yaw reaction moment M_i = k_m Omega_i^2
+j_r_kg_m2: 4.3136224e-5        # rotor inertia as stated by the notes (Errata 3)
+motor_gain: 0.936              # k_m of G(s) = k_m / (tau_m s + 1), seed section 4
+tau_motor_s: 0.178
+omega_cmd_min_rad_s: 0.0
+omega_cmd_max_rad_s: 217.8     # sqrt(2) * Omega_hover / k_m: 2x hover thrust at full command
+k_t_N_s_m: 0.05                # translational drag (not given by the notes; small default)
+k_r_Nm_s_rad: 0.002            # rotational drag on Euler rates (not given by the notes)
+gyroscopic: true
+translational_drag: true
+rotational_drag: true
+rotor_lag: true
+model: full                    # full (seed section 6) or simplified (seed section 5)

@@ -1,0 +1,163 @@
+"""Equations of motion, written once (MODEL.md "Rigid body", "Rotor dynamics", "Rotor forces").
+
+The right-hand sides below take the state as a sequence of 16 *components* and use only
+arithmetic plus the ``sin``/``cos`` they are handed. Each component may be a Python float
+(one vehicle: no NumPy call overhead) or a NumPy array of shape ``(N,)`` (N vehicles, one
+row of a ``(16, N)`` struct-of-arrays). So the same lines serve both paths.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import NamedTuple
+
+import numpy as np
+
+from quadgym.dynamics.params import QuadrotorParams
+
+
+class Coefficients(NamedTuple):
+    """Constants the right-hand side needs, each a float or an ``(N,)`` array (randomization).
+
+    Switched-off effects are folded in as zeros (``j_r``, ``k_t``, ``k_r``; ``inv_tau`` is 0
+    without rotor lag, and the integrator then sets the rotors to ``gain * command``).
+    """
+
+    g: float
+    inv_m: float
+    k_f: float
+    k_m: float
+    arm: float
+    inv_ix: float
+    inv_iy: float
+    inv_iz: float
+    iy_iz: float  # I_y - I_z
+    iz_ix: float  # I_z - I_x
+    ix_iy: float  # I_x - I_y
+    j_r: float
+    k_t: float
+    k_r: float
+    gain: float
+    inv_tau: float
+
+    @classmethod
+    def from_params(cls, params: QuadrotorParams, **per_env) -> Coefficients:
+        """Derive coefficients; ``per_env`` may override any QuadrotorParams field by an array."""
+        v = {f: per_env.get(f, getattr(params, f)) for f in _PARAM_FIELDS}
+        unknown = set(per_env) - set(_PARAM_FIELDS)
+        if unknown:
+            raise ValueError(f"per_env: cannot vary {sorted(unknown)}; allowed {_PARAM_FIELDS}")
+        ix, iy, iz = v["ixx_kg_m2"], v["iyy_kg_m2"], v["izz_kg_m2"]
+        return cls(
+            g=params.gravity_m_s2,
+            inv_m=1.0 / v["mass_kg"],
+            k_f=v["k_f_N_s2"],
+            k_m=v["k_m_Nm_s2"],
+            arm=params.arm_length_m,
+            inv_ix=1.0 / ix,
+            inv_iy=1.0 / iy,
+            inv_iz=1.0 / iz,
+            iy_iz=iy - iz,
+            iz_ix=iz - ix,
+            ix_iy=ix - iy,
+            j_r=params.j_r_kg_m2 if params.gyroscopic else 0.0,
+            k_t=params.k_t_N_s_m if params.translational_drag else 0.0,
+            k_r=params.k_r_Nm_s_rad if params.rotational_drag else 0.0,
+            gain=params.motor_gain,
+            inv_tau=1.0 / v["tau_motor_s"] if params.rotor_lag else 0.0,
+        )
+
+
+_PARAM_FIELDS = ("mass_kg", "ixx_kg_m2", "iyy_kg_m2", "izz_kg_m2", "k_f_N_s2", "k_m_Nm_s2",
+                 "tau_motor_s")  # fmt: skip
+
+ZERO_DISTURBANCE = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+Rhs = Callable[..., tuple]
+
+
+def rhs_full(s: Sequence, cmd: Sequence, d: Sequence, c: Coefficients, sin, cos) -> tuple:
+    """Time derivative of the 16-state full body-frame model (MODEL.md, seed section 6).
+
+    Args:
+        s: 16 state components ``[phi theta psi p q r u v w x y z O1 O2 O3 O4]``.
+        cmd: 4 rotor-speed commands (rad/s), already saturated.
+        d: 6 body-frame disturbance components ``[f_wx f_wy f_wz tau_wx tau_wy tau_wz]``.
+        c: coefficients; ``sin``/``cos``: ``math`` or ``numpy`` functions matching ``s``.
+    """
+    phi, theta, psi, p, q, r, u, v, w, _x, _y, _z, o1, o2, o3, o4 = s
+    sph, cph, sth, cth, sps, cps = sin(phi), cos(phi), sin(theta), cos(theta), sin(psi), cos(psi)
+    o1s, o2s, o3s, o4s = o1 * o1, o2 * o2, o3 * o3, o4 * o4
+    # Mixer (MODEL.md "Rotor forces"): thrust and body moments from the actual rotor speeds.
+    f_t = c.k_f * (o1s + o2s + o3s + o4s)
+    tau_x = c.arm * c.k_f * (o4s - o2s)
+    tau_y = c.arm * c.k_f * (o1s - o3s)
+    tau_z = c.k_m * (o1s - o2s + o3s - o4s)
+    omega_r = o2 + o4 - o1 - o3
+    # Euler-angle kinematics (seed section 2); tan(theta) = sth / cth.
+    qs_rc = q * sph + r * cph
+    inv_cth = 1.0 / cth
+    phi_d = p + qs_rc * sth * inv_cth
+    theta_d = q * cph - r * sph
+    psi_d = qs_rc * inv_cth
+    # Euler's equations with gyroscopic term -w x [0 0 J_r Omega_r] and drag M_a = K_r eta_dot.
+    jr_or = c.j_r * omega_r
+    p_d = (c.iy_iz * q * r - jr_or * q + tau_x + d[3] - c.k_r * phi_d) * c.inv_ix
+    q_d = (c.iz_ix * p * r + jr_or * p + tau_y + d[4] - c.k_r * theta_d) * c.inv_iy
+    r_d = (c.ix_iy * p * q + tau_z + d[5] - c.k_r * psi_d) * c.inv_iz
+    # Body-frame translation; drag -K_t * v_world is -K_t * v_body in the body frame.
+    u_d = r * v - q * w - c.g * sth + (d[0] - c.k_t * u) * c.inv_m
+    v_d = p * w - r * u + c.g * sph * cth + (d[1] - c.k_t * v) * c.inv_m
+    w_d = q * u - p * v + c.g * cph * cth + (d[2] - c.k_t * w - f_t) * c.inv_m
+    # Position rate = R(phi, theta, psi) [u v w] (MODEL.md "Frames").
+    x_d = cth * cps * u + (sph * sth * cps - cph * sps) * v + (cph * sth * cps + sph * sps) * w
+    y_d = cth * sps * u + (sph * sth * sps + cph * cps) * v + (cph * sth * sps - sph * cps) * w
+    z_d = -sth * u + sph * cth * v + cph * cth * w
+    # First-order rotor lag (seed section 4).
+    k = c.inv_tau
+    return (
+        phi_d, theta_d, psi_d, p_d, q_d, r_d, u_d, v_d, w_d, x_d, y_d, z_d,
+        (c.gain * cmd[0] - o1) * k, (c.gain * cmd[1] - o2) * k,
+        (c.gain * cmd[2] - o3) * k, (c.gain * cmd[3] - o4) * k,
+    )  # fmt: skip
+
+
+def rhs_simplified(s: Sequence, cmd: Sequence, d: Sequence, c: Coefficients, sin, cos) -> tuple:
+    """Time derivative of the simplified Euler-rate model (MODEL.md, seed section 5).
+
+    Same slots as :func:`rhs_full`, but slots 3-5 are the Euler rates and 6-8 the world-frame
+    velocity. Drag and disturbance enter as in the full model (disturbance force rotated to the
+    world frame) so that the two agree to first order near hover.
+    """
+    phi, theta, psi, phi_d, theta_d, psi_d, xd, yd, zd, _x, _y, _z, o1, o2, o3, o4 = s
+    sph, cph, sth, cth, sps, cps = sin(phi), cos(phi), sin(theta), cos(theta), sin(psi), cos(psi)
+    o1s, o2s, o3s, o4s = o1 * o1, o2 * o2, o3 * o3, o4 * o4
+    u1 = c.k_f * (o1s + o2s + o3s + o4s)
+    tau_x = c.arm * c.k_f * (o4s - o2s)
+    tau_y = c.arm * c.k_f * (o1s - o3s)
+    tau_z = c.k_m * (o1s - o2s + o3s - o4s)
+    jr_or = c.j_r * (o2 + o4 - o1 - o3)
+    phi_dd = (c.iy_iz * theta_d * psi_d - jr_or * theta_d + tau_x + d[3] - c.k_r * phi_d) * c.inv_ix
+    theta_dd = (c.iz_ix * phi_d * psi_d + jr_or * phi_d + tau_y + d[4] - c.k_r * theta_d) * c.inv_iy
+    psi_dd = (c.ix_iy * phi_d * theta_d + tau_z + d[5] - c.k_r * psi_d) * c.inv_iz
+    # Body force (wind - thrust on z) rotated to the world frame, then drag and gravity.
+    fx, fy, fz = d[0], d[1], d[2] - u1
+    r00, r01, r02 = cth * cps, sph * sth * cps - cph * sps, cph * sth * cps + sph * sps
+    r10, r11, r12 = cth * sps, sph * sth * sps + cph * cps, cph * sth * sps - sph * cps
+    r20, r21, r22 = -sth, sph * cth, cph * cth
+    xdd = (r00 * fx + r01 * fy + r02 * fz - c.k_t * xd) * c.inv_m
+    ydd = (r10 * fx + r11 * fy + r12 * fz - c.k_t * yd) * c.inv_m
+    zdd = c.g + (r20 * fx + r21 * fy + r22 * fz - c.k_t * zd) * c.inv_m
+    k = c.inv_tau
+    return (
+        phi_d, theta_d, psi_d, phi_dd, theta_dd, psi_dd, xdd, ydd, zdd, xd, yd, zd,
+        (c.gain * cmd[0] - o1) * k, (c.gain * cmd[1] - o2) * k,
+        (c.gain * cmd[2] - o3) * k, (c.gain * cmd[3] - o4) * k,
+    )  # fmt: skip
+
+
+RHS: dict[str, Rhs] = {"full": rhs_full, "simplified": rhs_simplified}
+
+SCALAR_MATH = (math.sin, math.cos)
+ARRAY_MATH = (np.sin, np.cos)

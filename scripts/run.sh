@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# One entry point that sets up a fresh machine and runs a quadgym job.
+#   bash scripts/run.sh train [quadgym-train args...]   # default: configs/hover_ppo.yaml
+#   bash scripts/run.sh test  [pytest args...]
+#   bash scripts/run.sh bench                            # every script in benchmarks/
+# Set-up: a virtual environment in .venv with the CPU build of PyTorch (pinned to the release
+# whose CPU wheel ships with this machine image, so no multi-GB CUDA download) and quadgym
+# installed editable with its test extra. Re-runs skip the install while pyproject.toml is unchanged.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+VENV="${QUADGYM_VENV:-.venv}"
+TORCH_SPEC="${QUADGYM_TORCH:-torch==2.13.0}"
+PY="${PYTHON:-python3}"
+
+stamp="$VENV/.quadgym-installed"
+want="$(sha256sum pyproject.toml | cut -d' ' -f1) $TORCH_SPEC"
+if [ ! -x "$VENV/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
+    echo "== setting up $VENV (python: $($PY --version 2>&1))"
+    "$PY" -m venv "$VENV"
+    "$VENV/bin/python" -m pip install --quiet --upgrade pip
+    # Torch first and pinned: a bare 'torch' requirement would resolve to a CUDA build.
+    "$VENV/bin/python" -m pip install --quiet "$TORCH_SPEC"
+    "$VENV/bin/python" -m pip install --quiet -e ".[test]"
+    echo "$want" > "$stamp"
+fi
+export MPLBACKEND=Agg
+
+job="${1:-test}"
+shift || true
+case "$job" in
+    train) exec "$VENV/bin/quadgym-train" "$@" ;;
+    evaluate) exec "$VENV/bin/quadgym-evaluate" "$@" ;;
+    test) exec "$VENV/bin/python" -m pytest -q "$@" ;;
+    lint) "$VENV/bin/ruff" check . && exec "$VENV/bin/ruff" format --check . ;;
+    bench) for b in benchmarks/*.py; do echo "== $b"; "$VENV/bin/python" "$b"; done ;;
+    *) echo "unknown job '$job'; use train, evaluate, test, lint or bench" >&2; exit 2 ;;
+esac
