@@ -4,6 +4,13 @@ No gymnasium here and no hidden state; randomness is always passed in.
 """
 
 from quadgym.dynamics.integrate import INTEGRATORS, QuadrotorDynamics, step
+from quadgym.dynamics.linearize import (
+    hover_lag_linear_model,
+    hover_linear_model,
+    hover_trim,
+    numerical_jacobian,
+    rigid_body_jacobian,
+)
 from quadgym.dynamics.mixer import (
     inverse_mix,
     inverse_mixer_matrix,
@@ -22,13 +29,18 @@ __all__ = [
     "Coefficients",
     "QuadrotorDynamics",
     "QuadrotorParams",
+    "hover_lag_linear_model",
+    "hover_linear_model",
     "hover_state",
+    "hover_trim",
     "inverse_mix",
     "inverse_mixer_matrix",
     "mix",
     "mixer_matrix",
+    "numerical_jacobian",
     "rhs_full",
     "rhs_simplified",
+    "rigid_body_jacobian",
     "step",
     "wrench_to_rotor_command",
 ]
