@@ -36,7 +36,9 @@ def resolve_config_path(name: str | os.PathLike, subdir: str = "") -> Path:
     for candidate in (CONFIG_DIR / subdir / stem, CONFIG_DIR / stem):
         if candidate.is_file():
             return candidate
-    raise ConfigError(f"config file {str(name)!r} not found (looked in . and {CONFIG_DIR / subdir})")
+    raise ConfigError(
+        f"config file {str(name)!r} not found (looked in . and {CONFIG_DIR / subdir})"
+    )
 
 
 def load_yaml(path: str | os.PathLike) -> dict[str, Any]:
@@ -67,7 +69,9 @@ def _convert(value: Any, tp: Any, key: str) -> Any:
                 return _convert(value, arg, key)
             except ConfigError as exc:
                 errors.append(str(exc))
-        raise ConfigError(errors[0] if len(errors) == 1 else f"{key}: {value!r} matches none of {tp}")
+        raise ConfigError(
+            errors[0] if len(errors) == 1 else f"{key}: {value!r} matches none of {tp}"
+        )
     if origin is typing.Literal:
         allowed = typing.get_args(tp)
         if value not in allowed:
@@ -124,9 +128,7 @@ def from_dict(cls: type[T], data: Mapping[str, Any], prefix: str = "") -> T:
     for key, value in data.items():
         dotted = f"{prefix}.{key}" if prefix else str(key)
         if key not in fields:
-            raise ConfigError(
-                f"unknown config key {dotted!r}; allowed keys: {sorted(fields)}"
-            )
+            raise ConfigError(f"unknown config key {dotted!r}; allowed keys: {sorted(fields)}")
         kwargs[key] = _convert(value, hints[key], dotted)
     try:
         return cls(**kwargs)

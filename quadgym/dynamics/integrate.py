@@ -183,7 +183,14 @@ class QuadrotorDynamics:
         return x
 
 
-def step(state, omega_cmd, params: QuadrotorParams | None = None, dt: float = 0.02,
-         substeps: int = 1, integrator: Integrator = "rk4", disturbance=None) -> np.ndarray:
-    """Functional form of :meth:`QuadrotorDynamics.step` (builds the integrator each call)."""  # noqa: D401
+def step(
+    state,
+    omega_cmd,
+    params: QuadrotorParams | None = None,
+    dt: float = 0.02,
+    substeps: int = 1,
+    integrator: Integrator = "rk4",
+    disturbance=None,
+) -> np.ndarray:
+    """Functional form of :meth:`QuadrotorDynamics.step` (builds the integrator each call)."""
     return QuadrotorDynamics(params, dt, substeps, integrator).step(state, omega_cmd, disturbance)

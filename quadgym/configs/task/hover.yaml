@@ -1,0 +1,28 @@
+# quadgym/Hover-v0: hold target_position_m (NED, m; z = -2 is 2 m above the ground at z = 0).
+# Keys are the fields of quadgym.tasks.config.TaskConfig.
+task: hover
+vehicle: iron_drone
+control_hz: 50.0
+physics_substeps: 1          # RK4 at 50 Hz; tests/test_envs.py holds it against a fine reference
+integrator: rk4
+episode_s: 10.0
+target_position_m: [0.0, 0.0, -2.0]
+action_mode: rotor
+init: {position_m: 1.0, attitude_rad: 0.3, yaw_rad: 0.3, velocity_m_s: 0.5, body_rate_rad_s: 0.5}
+reward:
+  alive: 1.0
+  position: 1.0
+  precision: 0.5
+  precision_scale_m: 0.05
+  velocity: 0.1
+  attitude: 0.2
+  yaw: 0.1
+  body_rate: 0.05
+  action: 0.02
+  action_rate: 0.05
+  crash: 10.0
+  waypoint: 0.0
+termination: {max_tilt_rad: 1.2, max_distance_m: 5.0, ground_z_m: 0.0, success_radius_m: 0.1}
+observation: {attitude: rotation_matrix, previous_action: true, next_target: false, imu: false}
+wind: {enabled: false, mean_speed_m_s: 3.0, gust_std_m_s: 1.0, gust_tau_s: 1.0, force_per_speed_N_s_m: 0.3}
+randomization: {mass: 0.0, inertia: 0.0, k_f: 0.0, k_m: 0.0, tau_motor: 0.0}

@@ -1,0 +1,26 @@
+# quadgym/Waypoint-v0: fly through waypoints around target_position_m (NED, m).
+task: waypoint
+vehicle: iron_drone
+control_hz: 50.0
+physics_substeps: 1
+integrator: rk4
+episode_s: 20.0
+target_position_m: [0.0, 0.0, -2.0]
+action_mode: rotor
+init: {position_m: 0.5, attitude_rad: 0.2, yaw_rad: 0.2, velocity_m_s: 0.3, body_rate_rad_s: 0.3}
+reward:
+  alive: 0.5
+  position: 1.0
+  precision: 0.5
+  precision_scale_m: 0.1
+  velocity: 0.05
+  attitude: 0.2
+  yaw: 0.1
+  body_rate: 0.05
+  action: 0.02
+  action_rate: 0.05
+  crash: 10.0
+  waypoint: 10.0
+termination: {max_tilt_rad: 1.2, max_distance_m: 6.0, ground_z_m: 0.0, success_radius_m: 0.1}
+observation: {attitude: rotation_matrix, previous_action: true, next_target: true, imu: false}
+waypoint: {waypoints: [], num_random: 3, random_box_m: [2.0, 2.0, 1.0], radius_m: 0.2}

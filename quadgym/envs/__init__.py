@@ -1,0 +1,14 @@
+"""Gymnasium environments: the native vector env, its single-env view, registration."""
+
+from quadgym.envs.single import HoverEnv, HoverVectorEnv, QuadEnv, WaypointEnv, WaypointVectorEnv
+from quadgym.envs.vector import QuadVectorEnv, load_task_config
+
+__all__ = [
+    "HoverEnv",
+    "HoverVectorEnv",
+    "QuadEnv",
+    "QuadVectorEnv",
+    "WaypointEnv",
+    "WaypointVectorEnv",
+    "load_task_config",
+]

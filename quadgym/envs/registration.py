@@ -1,0 +1,23 @@
+"""Register ``quadgym/Hover-v0`` and ``quadgym/Waypoint-v0`` (done on ``import quadgym``)."""
+
+from __future__ import annotations
+
+from gymnasium.envs.registration import register, registry
+
+ENV_IDS = ("quadgym/Hover-v0", "quadgym/Waypoint-v0")
+
+
+def register_envs() -> None:
+    """Register both ids with a single and a native vector entry point (idempotent)."""
+    for env_id, single, vector in (
+        ("quadgym/Hover-v0", "HoverEnv", "HoverVectorEnv"),
+        ("quadgym/Waypoint-v0", "WaypointEnv", "WaypointVectorEnv"),
+    ):
+        if env_id in registry:
+            continue
+        register(
+            id=env_id,
+            entry_point=f"quadgym.envs.single:{single}",
+            vector_entry_point=f"quadgym.envs.single:{vector}",
+            disable_env_checker=False,
+        )

@@ -1,0 +1,218 @@
+"""Task configuration: frozen dataclasses whose field names are the YAML keys.
+
+The packaged defaults live in ``configs/task/hover.yaml`` and ``configs/task/waypoint.yaml``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+from quadgym.config import ConfigError
+
+
+def _check(cond: bool, key: str, allowed: str, value) -> None:
+    if not cond:
+        raise ConfigError(f"{key} must be {allowed}, got {value!r}")
+
+
+def _nonneg(*pairs) -> None:
+    for key, value in pairs:
+        _check(math.isfinite(value) and value >= 0, key, "a finite number >= 0", value)
+
+
+@dataclass(frozen=True)
+class InitConfig:
+    """Ranges of the uniform initial-state distribution around the first target.
+
+    Each component is drawn from ``[-range, +range]``; rotors start at hover speed.
+    """
+
+    position_m: float = 1.0
+    attitude_rad: float = 0.3
+    yaw_rad: float = 0.3
+    velocity_m_s: float = 0.5
+    body_rate_rad_s: float = 0.5
+
+    def __post_init__(self) -> None:
+        _nonneg(*((f"init.{k}", v) for k, v in vars(self).items()))
+        _check(self.attitude_rad < 1.2, "init.attitude_rad", "< 1.2 rad", self.attitude_rad)
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Weights of the per-step reward terms (see the env docstring, "Rewards").
+
+    ``r = alive - position*|e| + precision*exp(-|e|/precision_scale_m) - velocity*|v|
+    - attitude*tilt - yaw*|yaw err| - body_rate*|w| - action*|a|^2 - action_rate*|a - a_prev|^2``,
+    ``- crash`` once on a crash, ``+ waypoint`` on reaching a waypoint.
+    """
+
+    alive: float = 1.0
+    position: float = 1.0
+    precision: float = 0.5
+    precision_scale_m: float = 0.05
+    velocity: float = 0.1
+    attitude: float = 0.2
+    yaw: float = 0.1
+    body_rate: float = 0.05
+    action: float = 0.02
+    action_rate: float = 0.05
+    crash: float = 10.0
+    waypoint: float = 10.0
+
+    def __post_init__(self) -> None:
+        _nonneg(*((f"reward.{k}", v) for k, v in vars(self).items()))
+        _check(
+            self.precision_scale_m > 0, "reward.precision_scale_m", "> 0", self.precision_scale_m
+        )
+
+
+@dataclass(frozen=True)
+class TerminationConfig:
+    """Crash conditions (termination) and the success tolerance."""
+
+    max_tilt_rad: float = 1.2
+    max_distance_m: float = 5.0
+    ground_z_m: float = 0.0
+    success_radius_m: float = 0.1
+
+    def __post_init__(self) -> None:
+        _check(0 < self.max_tilt_rad <= math.pi, "termination.max_tilt_rad", "in (0, pi]",
+               self.max_tilt_rad)  # fmt: skip
+        _check(self.max_distance_m > 0, "termination.max_distance_m", "> 0", self.max_distance_m)
+        _check(self.success_radius_m > 0, "termination.success_radius_m", "> 0",
+               self.success_radius_m)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ObservationConfig:
+    """What the observation holds (see the env docstring, "Observation Space")."""
+
+    attitude: Literal["rotation_matrix", "quaternion", "euler"] = "rotation_matrix"
+    previous_action: bool = True
+    next_target: bool = False
+    imu: bool = False
+    accel_noise_std_m_s2: float = 0.05
+    gyro_noise_std_rad_s: float = 0.01
+    complementary_alpha: float = 0.98
+
+    def __post_init__(self) -> None:
+        _check(self.attitude in ("rotation_matrix", "quaternion", "euler"),
+               "observation.attitude", "one of rotation_matrix, quaternion, euler",
+               self.attitude)  # fmt: skip
+        _nonneg(("observation.accel_noise_std_m_s2", self.accel_noise_std_m_s2),
+                ("observation.gyro_noise_std_rad_s", self.gyro_noise_std_rad_s))  # fmt: skip
+        _check(0 <= self.complementary_alpha <= 1, "observation.complementary_alpha",
+               "in [0, 1]", self.complementary_alpha)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class WindConfig:
+    """Wind as an air velocity (world frame) acting through a linear drag force.
+
+    Mean speed in a random horizontal direction per episode plus Ornstein-Uhlenbeck gusts;
+    the force ``force_per_speed * (v_wind - v)`` enters the model's disturbance input d.
+    """
+
+    enabled: bool = False
+    mean_speed_m_s: float = 3.0
+    gust_std_m_s: float = 1.0
+    gust_tau_s: float = 1.0
+    force_per_speed_N_s_m: float = 0.3
+
+    def __post_init__(self) -> None:
+        _nonneg(("wind.mean_speed_m_s", self.mean_speed_m_s),
+                ("wind.gust_std_m_s", self.gust_std_m_s),
+                ("wind.force_per_speed_N_s_m", self.force_per_speed_N_s_m))  # fmt: skip
+        _check(self.gust_tau_s > 0, "wind.gust_tau_s", "> 0", self.gust_tau_s)
+
+
+@dataclass(frozen=True)
+class RandomizationConfig:
+    """Per-episode domain randomization: each value is drawn from ``nominal * (1 +/- frac)``."""
+
+    mass: float = 0.0
+    inertia: float = 0.0
+    k_f: float = 0.0
+    k_m: float = 0.0
+    tau_motor: float = 0.0
+
+    def __post_init__(self) -> None:
+        for key, value in vars(self).items():
+            _check(0 <= value < 1, f"randomization.{key}", "in [0, 1)", value)
+
+    @property
+    def enabled(self) -> bool:
+        """True when any fraction is non-zero."""
+        return any(v > 0 for v in vars(self).values())
+
+
+@dataclass(frozen=True)
+class WaypointConfig:
+    """Waypoint sequence: ``waypoints`` given (NED, relative to the start point) or random."""
+
+    waypoints: tuple[tuple[float, float, float], ...] = ()
+    num_random: int = 3
+    random_box_m: tuple[float, float, float] = (2.0, 2.0, 1.0)
+    radius_m: float = 0.2
+
+    def __post_init__(self) -> None:
+        _check(self.num_random >= 1, "waypoint.num_random", "an integer >= 1", self.num_random)
+        _check(self.radius_m > 0, "waypoint.radius_m", "> 0", self.radius_m)
+        for i, wp in enumerate(self.waypoints):
+            _check(len(wp) == 3 and all(math.isfinite(c) for c in wp), f"waypoint.waypoints[{i}]",
+                   "three finite numbers (NED, m)", wp)  # fmt: skip
+
+    @property
+    def count(self) -> int:
+        """Number of waypoints per episode."""
+        return len(self.waypoints) or self.num_random
+
+
+@dataclass(frozen=True)
+class TaskConfig:
+    """Everything that defines a quadgym task (hover or waypoint)."""
+
+    task: Literal["hover", "waypoint"] = "hover"
+    vehicle: str = "iron_drone"
+    control_hz: float = 50.0
+    physics_substeps: int = 1
+    integrator: Literal["rk4", "euler"] = "rk4"
+    episode_s: float = 10.0
+    target_position_m: tuple[float, float, float] = (0.0, 0.0, -2.0)
+    action_mode: Literal["rotor", "wrench"] = "rotor"
+    init: InitConfig = field(default_factory=InitConfig)
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    termination: TerminationConfig = field(default_factory=TerminationConfig)
+    observation: ObservationConfig = field(default_factory=ObservationConfig)
+    wind: WindConfig = field(default_factory=WindConfig)
+    randomization: RandomizationConfig = field(default_factory=RandomizationConfig)
+    waypoint: WaypointConfig = field(default_factory=WaypointConfig)
+
+    def __post_init__(self) -> None:
+        _check(self.task in ("hover", "waypoint"), "task", "hover or waypoint", self.task)
+        _check(self.control_hz > 0, "control_hz", "> 0", self.control_hz)
+        _check(isinstance(self.physics_substeps, int) and self.physics_substeps >= 1,
+               "physics_substeps", "an integer >= 1", self.physics_substeps)  # fmt: skip
+        _check(self.integrator in ("rk4", "euler"), "integrator", "rk4 or euler", self.integrator)
+        _check(self.episode_s > 0, "episode_s", "> 0", self.episode_s)
+        _check(self.action_mode in ("rotor", "wrench"), "action_mode", "rotor or wrench",
+               self.action_mode)  # fmt: skip
+        _check(
+            self.target_position_m[2] < self.termination.ground_z_m,
+            "target_position_m",
+            "above the ground (z < termination.ground_z_m, NED)",
+            self.target_position_m,
+        )
+
+    @property
+    def dt(self) -> float:
+        """Control period in seconds."""
+        return 1.0 / self.control_hz
+
+    @property
+    def max_steps(self) -> int:
+        """Control steps per episode (time limit -> truncation)."""
+        return max(1, round(self.episode_s * self.control_hz))
