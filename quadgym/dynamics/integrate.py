@@ -72,6 +72,21 @@ def _check_array(name: str, value, shape: tuple) -> np.ndarray:
     return arr
 
 
+def _check_inputs(state, omega_cmd, disturbance):
+    """Validate ``(N, 16)`` state, ``(N, 4)`` commands and optional ``(N, 6)`` disturbance."""
+    x = _check_array("state", state, (None, STATE_DIM))
+    cmd = _check_array("omega_cmd", omega_cmd, (None, INPUT_DIM))
+    n = x.shape[0]
+    if cmd.shape[0] != n:
+        raise ValueError(f"omega_cmd has {cmd.shape[0]} rows but state has {n}")
+    d = None
+    if disturbance is not None:
+        d = _check_array("disturbance", disturbance, (None, DISTURBANCE_DIM))
+        if d.shape[0] != n:
+            raise ValueError(f"disturbance has {d.shape[0]} rows but state has {n}")
+    return x, cmd, d
+
+
 class QuadrotorDynamics:
     """Integrates the model of ``params`` with a fixed step for N vehicles at once.
 
@@ -112,16 +127,8 @@ class QuadrotorDynamics:
         Commands are saturated to ``[omega_cmd_min, omega_cmd_max]``. ``disturbance`` is the
         body-frame wind force and torque ``d`` (N, 6), held constant over the step.
         """
-        x = _check_array("state", state, (None, STATE_DIM))
-        cmd = _check_array("omega_cmd", omega_cmd, (None, INPUT_DIM))
+        x, cmd, d = _check_inputs(state, omega_cmd, disturbance)
         n = x.shape[0]
-        if cmd.shape[0] != n:
-            raise ValueError(f"omega_cmd has {cmd.shape[0]} rows but state has {n}")
-        d = None
-        if disturbance is not None:
-            d = _check_array("disturbance", disturbance, (None, DISTURBANCE_DIM))
-            if d.shape[0] != n:
-                raise ValueError(f"disturbance has {d.shape[0]} rows but state has {n}")
         if n == 1:
             out = self.step_scalar(
                 x[0].tolist(), cmd[0].tolist(), None if d is None else d[0].tolist()
@@ -130,12 +137,15 @@ class QuadrotorDynamics:
         return self.step_soa(x.T.copy(), cmd.T, None if d is None else d.T).T.copy()
 
     def derivatives(self, state, omega_cmd, disturbance=None) -> np.ndarray:
-        """Time derivative ``(N, 16)`` of ``state`` under saturated commands (no lag bypass)."""
-        x = _check_array("state", state, (None, STATE_DIM))
-        cmd = np.clip(_check_array("omega_cmd", omega_cmd, (None, INPUT_DIM)),
-                      self._cmd_lo, self._cmd_hi)  # fmt: skip
-        d = (np.zeros((x.shape[0], DISTURBANCE_DIM)) if disturbance is None
-             else _check_array("disturbance", disturbance, (None, DISTURBANCE_DIM)))  # fmt: skip
+        """Time derivative ``(N, 16)`` under saturated commands (lag off: rotors at k_m * cmd)."""
+        x, cmd, d = _check_inputs(state, omega_cmd, disturbance)
+        cmd = np.clip(cmd, self._cmd_lo, self._cmd_hi)
+        if not self.params.rotor_lag:
+            # Instantaneous rotors: the model sees k_m * command, exactly as step() does.
+            x = x.copy()
+            x[:, ROTORS] = self.coefficients.gain * cmd
+        if d is None:
+            d = np.zeros((x.shape[0], DISTURBANCE_DIM))
         return np.stack(self._rhs(x.T, cmd.T, d.T, self.coefficients, *ARRAY_MATH), axis=1)
 
     # ----------------------------------------------------------------- kernels (no checks)
