@@ -598,12 +598,6 @@ def test_step_rejects_row_count_mismatch(kwargs, match):
         _call("step", kwargs)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG integrate.py:132-139: derivatives() has no row-count check; a (1, 4) command "
-    "or (1, 6) disturbance is silently broadcast over N states, (3, 4) vs N=2 gives a bare "
-    "NumPy broadcast error",
-)
 @pytest.mark.parametrize(("kwargs", "match"), ROW_MISMATCH)
 def test_derivatives_rejects_row_count_mismatch(kwargs, match):
     with pytest.raises(ValueError, match=match):
@@ -663,3 +657,18 @@ def test_partial_vehicle_yaml_keeps_defaults(tmp_path):
     params = QuadrotorParams.from_yaml(path)
     assert params == P.replace(mass_kg=2.0, rotor_lag=False)
     assert params.omega_hover_rad_s == pytest.approx(math.sqrt(2.0 * 9.81 / (4 * P.k_f_N_s2)))
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "euler"])
+def test_step_soa_results_do_not_alias_reused_buffers(integrator):
+    """The kernel reuses stage buffers; a returned state must survive later calls unchanged."""
+    dyn = QuadrotorDynamics(P, dt=0.02, substeps=3, integrator=integrator)
+    rng = np.random.default_rng(7)
+    x = (hover_state(P, 64) + rng.normal(0.0, 0.1, (64, 16))).T.copy()
+    cmd = np.full((4, 64), P.omega_hover_cmd_rad_s)
+    first = dyn.step_soa(x, cmd)
+    kept = first.copy()
+    second = dyn.step_soa(first, cmd * 1.1)
+    assert np.array_equal(first, kept)
+    assert not np.shares_memory(first, second)
+    assert np.array_equal(dyn.step_soa(x, cmd), kept)

@@ -7,6 +7,7 @@ which avoids NumPy's per-call overhead (one RK4 step then costs tens of microsec
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import Literal
 
@@ -26,8 +27,9 @@ Integrator = Literal["rk4", "euler"]
 INTEGRATORS = ("rk4", "euler")
 
 
-def _rk4(f, x, h, axpy, combine):
-    """One classical Runge-Kutta step of ``x' = f(x)``, generic over the vector ops."""
+def _rk4(f, x, h, ops):
+    """One classical Runge-Kutta step of ``x' = f(x)``, generic over the vector ``ops``."""
+    axpy, _, combine = ops
     k1 = f(x)
     k2 = f(axpy(x, 0.5 * h, k1))
     k3 = f(axpy(x, 0.5 * h, k2))
@@ -35,20 +37,26 @@ def _rk4(f, x, h, axpy, combine):
     return combine(x, h / 6.0, k1, k2, k3, k4)
 
 
-def _euler(f, x, h, axpy, combine):
+def _euler(f, x, h, ops):
     """One explicit Euler step."""
-    return axpy(x, h, f(x))
+    return ops[1](x, h, f(x))
 
 
 _METHODS = {"rk4": _rk4, "euler": _euler}
 
 
-def _axpy_array(x, a, k):
+def _combine_inplace(x, a, k1, k2, k3, k4):
+    """``x + a (k1 + 2 (k2 + k3) + k4)`` into a new array, using k2 as scratch."""
+    k2 += k3
+    k2 *= 2.0
+    k2 += k1
+    k2 += k4
+    k2 *= a
+    return x + k2
+
+
+def _axpy_new(x, a, k):
     return x + a * k
-
-
-def _combine_array(x, a, k1, k2, k3, k4):
-    return x + a * (k1 + 2.0 * (k2 + k3) + k4)
 
 
 def _axpy_list(x, a, k):
@@ -57,6 +65,9 @@ def _axpy_list(x, a, k):
 
 def _combine_list(x, a, k1, k2, k3, k4):
     return [xi + a * (a1 + 2.0 * (a2 + a3) + a4) for xi, a1, a2, a3, a4 in zip(x, k1, k2, k3, k4)]
+
+
+_LIST_OPS = (_axpy_list, _axpy_list, _combine_list)
 
 
 def _check_array(name: str, value, shape: tuple) -> np.ndarray:
@@ -119,6 +130,7 @@ class QuadrotorDynamics:
         self._method = _METHODS[integrator]
         self._cmd_lo = self.params.omega_cmd_min_rad_s
         self._cmd_hi = self.params.omega_cmd_max_rad_s
+        self._ws = None  # reused (16, N) stage buffers of step_soa
 
     # ----------------------------------------------------------------- public (N, 16) API
     def step(self, state, omega_cmd, disturbance=None) -> np.ndarray:
@@ -153,7 +165,8 @@ class QuadrotorDynamics:
         """Kernel: advance a ``(16, N)`` state under ``(4, N)`` commands; returns a new array.
 
         ``coefficients`` may carry per-environment ``(N,)`` arrays (domain randomization).
-        Inputs are not validated: callers own that.
+        Inputs are not validated: callers own that. Stage buffers are reused between calls
+        (fresh half-megabyte arrays each stage cost page faults at large N).
         """
         c = self.coefficients if coefficients is None else coefficients
         cmd = np.clip(cmd, self._cmd_lo, self._cmd_hi)
@@ -163,14 +176,29 @@ class QuadrotorDynamics:
             x = x.copy()
             x[ROTORS] = c.gain * cmd
         rhs, sin, cos = self._rhs, *ARRAY_MATH
+        ks, xs = self._workspace(x.shape[1])
+        stage = itertools.cycle(ks)
 
         def f(s):
-            return np.stack(rhs(s, cmd, d, c, sin, cos))
+            out = next(stage)
+            for i, v in enumerate(rhs(s, cmd, d, c, sin, cos)):
+                out[i] = v
+            return out
+
+        def axpy(x0, a, k):
+            np.multiply(k, a, out=xs)
+            return np.add(xs, x0, out=xs)
 
         h = self.dt / self.substeps
         for _ in range(self.substeps):
-            x = self._method(f, x, h, _axpy_array, _combine_array)
+            x = self._method(f, x, h, (axpy, _axpy_new, _combine_inplace))
         return x
+
+    def _workspace(self, n: int):
+        ws = self._ws
+        if ws is None or ws[1].shape[1] != n:
+            ws = self._ws = ([np.empty((STATE_DIM, n)) for _ in range(4)], np.empty((STATE_DIM, n)))
+        return ws
 
     def step_scalar(self, x: list, cmd: list, d: list | None = None, coefficients=None) -> list:
         """Kernel for one vehicle on Python floats: 16-list state, 4-list commands."""
@@ -189,7 +217,7 @@ class QuadrotorDynamics:
 
         h = self.dt / self.substeps
         for _ in range(self.substeps):
-            x = self._method(f, x, h, _axpy_list, _combine_list)
+            x = self._method(f, x, h, _LIST_OPS)
         return x
 
 
