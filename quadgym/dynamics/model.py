@@ -77,6 +77,40 @@ ZERO_DISTURBANCE = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 Rhs = Callable[..., tuple]
 
 
+def rotor_wrench(o1, o2, o3, o4, c: Coefficients) -> tuple:
+    """Mixer (MODEL.md "Rotor forces"): ``(f_t, tau_x, tau_y, tau_z, Omega_r)`` of rotor speeds."""
+    o1s, o2s, o3s, o4s = o1 * o1, o2 * o2, o3 * o3, o4 * o4
+    return (
+        c.k_f * (o1s + o2s + o3s + o4s),
+        c.arm * c.k_f * (o4s - o2s),
+        c.arm * c.k_f * (o1s - o3s),
+        c.k_m * (o1s - o2s + o3s - o4s),
+        o2 + o4 - o1 - o3,
+    )
+
+
+def angular_accelerations(p, q, r, eta_d, tau, omega_r, d, c: Coefficients) -> tuple:
+    """Euler's equations with gyroscopic term ``-w x [0 0 J_r Omega_r]``, drag ``K_r eta_dot``
+    and disturbance torque (MODEL.md "Rigid body"; seed section 6)."""
+    jr_or = c.j_r * omega_r
+    return (
+        (c.iy_iz * q * r - jr_or * q + tau[0] + d[3] - c.k_r * eta_d[0]) * c.inv_ix,
+        (c.iz_ix * p * r + jr_or * p + tau[1] + d[4] - c.k_r * eta_d[1]) * c.inv_iy,
+        (c.ix_iy * p * q + tau[2] + d[5] - c.k_r * eta_d[2]) * c.inv_iz,
+    )
+
+
+def rotor_rates(o1, o2, o3, o4, cmd, c: Coefficients) -> tuple:
+    """First-order rotor lag ``(k_m Omega_cmd - Omega) / tau_m`` (seed section 4)."""
+    k, g = c.inv_tau, c.gain
+    return (
+        (g * cmd[0] - o1) * k,
+        (g * cmd[1] - o2) * k,
+        (g * cmd[2] - o3) * k,
+        (g * cmd[3] - o4) * k,
+    )
+
+
 def rhs_full(s: Sequence, cmd: Sequence, d: Sequence, c: Coefficients, sin, cos) -> tuple:
     """Time derivative of the 16-state full body-frame model (MODEL.md, seed section 6).
 
@@ -88,24 +122,12 @@ def rhs_full(s: Sequence, cmd: Sequence, d: Sequence, c: Coefficients, sin, cos)
     """
     phi, theta, psi, p, q, r, u, v, w, _x, _y, _z, o1, o2, o3, o4 = s
     sph, cph, sth, cth, sps, cps = sin(phi), cos(phi), sin(theta), cos(theta), sin(psi), cos(psi)
-    o1s, o2s, o3s, o4s = o1 * o1, o2 * o2, o3 * o3, o4 * o4
-    # Mixer (MODEL.md "Rotor forces"): thrust and body moments from the actual rotor speeds.
-    f_t = c.k_f * (o1s + o2s + o3s + o4s)
-    tau_x = c.arm * c.k_f * (o4s - o2s)
-    tau_y = c.arm * c.k_f * (o1s - o3s)
-    tau_z = c.k_m * (o1s - o2s + o3s - o4s)
-    omega_r = o2 + o4 - o1 - o3
+    f_t, tau_x, tau_y, tau_z, omega_r = rotor_wrench(o1, o2, o3, o4, c)
     # Euler-angle kinematics (seed section 2); tan(theta) = sth / cth.
     qs_rc = q * sph + r * cph
     inv_cth = 1.0 / cth
-    phi_d = p + qs_rc * sth * inv_cth
-    theta_d = q * cph - r * sph
-    psi_d = qs_rc * inv_cth
-    # Euler's equations with gyroscopic term -w x [0 0 J_r Omega_r] and drag M_a = K_r eta_dot.
-    jr_or = c.j_r * omega_r
-    p_d = (c.iy_iz * q * r - jr_or * q + tau_x + d[3] - c.k_r * phi_d) * c.inv_ix
-    q_d = (c.iz_ix * p * r + jr_or * p + tau_y + d[4] - c.k_r * theta_d) * c.inv_iy
-    r_d = (c.ix_iy * p * q + tau_z + d[5] - c.k_r * psi_d) * c.inv_iz
+    eta_d = (p + qs_rc * sth * inv_cth, q * cph - r * sph, qs_rc * inv_cth)
+    p_d, q_d, r_d = angular_accelerations(p, q, r, eta_d, (tau_x, tau_y, tau_z), omega_r, d, c)
     # Body-frame translation; drag -K_t * v_world is -K_t * v_body in the body frame.
     u_d = r * v - q * w - c.g * sth + (d[0] - c.k_t * u) * c.inv_m
     v_d = p * w - r * u + c.g * sph * cth + (d[1] - c.k_t * v) * c.inv_m
@@ -114,13 +136,8 @@ def rhs_full(s: Sequence, cmd: Sequence, d: Sequence, c: Coefficients, sin, cos)
     x_d = cth * cps * u + (sph * sth * cps - cph * sps) * v + (cph * sth * cps + sph * sps) * w
     y_d = cth * sps * u + (sph * sth * sps + cph * cps) * v + (cph * sth * sps - sph * cps) * w
     z_d = -sth * u + sph * cth * v + cph * cth * w
-    # First-order rotor lag (seed section 4).
-    k = c.inv_tau
-    return (
-        phi_d, theta_d, psi_d, p_d, q_d, r_d, u_d, v_d, w_d, x_d, y_d, z_d,
-        (c.gain * cmd[0] - o1) * k, (c.gain * cmd[1] - o2) * k,
-        (c.gain * cmd[2] - o3) * k, (c.gain * cmd[3] - o4) * k,
-    )  # fmt: skip
+    return (*eta_d, p_d, q_d, r_d, u_d, v_d, w_d, x_d, y_d, z_d,
+            *rotor_rates(o1, o2, o3, o4, cmd, c))  # fmt: skip
 
 
 def rhs_simplified(s: Sequence, cmd: Sequence, d: Sequence, c: Coefficients, sin, cos) -> tuple:
@@ -132,15 +149,10 @@ def rhs_simplified(s: Sequence, cmd: Sequence, d: Sequence, c: Coefficients, sin
     """
     phi, theta, psi, phi_d, theta_d, psi_d, xd, yd, zd, _x, _y, _z, o1, o2, o3, o4 = s
     sph, cph, sth, cth, sps, cps = sin(phi), cos(phi), sin(theta), cos(theta), sin(psi), cos(psi)
-    o1s, o2s, o3s, o4s = o1 * o1, o2 * o2, o3 * o3, o4 * o4
-    u1 = c.k_f * (o1s + o2s + o3s + o4s)
-    tau_x = c.arm * c.k_f * (o4s - o2s)
-    tau_y = c.arm * c.k_f * (o1s - o3s)
-    tau_z = c.k_m * (o1s - o2s + o3s - o4s)
-    jr_or = c.j_r * (o2 + o4 - o1 - o3)
-    phi_dd = (c.iy_iz * theta_d * psi_d - jr_or * theta_d + tau_x + d[3] - c.k_r * phi_d) * c.inv_ix
-    theta_dd = (c.iz_ix * phi_d * psi_d + jr_or * phi_d + tau_y + d[4] - c.k_r * theta_d) * c.inv_iy
-    psi_dd = (c.ix_iy * phi_d * theta_d + tau_z + d[5] - c.k_r * psi_d) * c.inv_iz
+    u1, tau_x, tau_y, tau_z, omega_r = rotor_wrench(o1, o2, o3, o4, c)
+    eta_d = (phi_d, theta_d, psi_d)
+    eta_dd = angular_accelerations(phi_d, theta_d, psi_d, eta_d, (tau_x, tau_y, tau_z),
+                                   omega_r, d, c)  # fmt: skip
     # Body force (wind - thrust on z) rotated to the world frame, then drag and gravity.
     fx, fy, fz = d[0], d[1], d[2] - u1
     r00, r01, r02 = cth * cps, sph * sth * cps - cph * sps, cph * sth * cps + sph * sps
@@ -149,12 +161,8 @@ def rhs_simplified(s: Sequence, cmd: Sequence, d: Sequence, c: Coefficients, sin
     xdd = (r00 * fx + r01 * fy + r02 * fz - c.k_t * xd) * c.inv_m
     ydd = (r10 * fx + r11 * fy + r12 * fz - c.k_t * yd) * c.inv_m
     zdd = c.g + (r20 * fx + r21 * fy + r22 * fz - c.k_t * zd) * c.inv_m
-    k = c.inv_tau
-    return (
-        phi_d, theta_d, psi_d, phi_dd, theta_dd, psi_dd, xdd, ydd, zdd, xd, yd, zd,
-        (c.gain * cmd[0] - o1) * k, (c.gain * cmd[1] - o2) * k,
-        (c.gain * cmd[2] - o3) * k, (c.gain * cmd[3] - o4) * k,
-    )  # fmt: skip
+    return (*eta_d, *eta_dd, xdd, ydd, zdd, xd, yd, zd,
+            *rotor_rates(o1, o2, o3, o4, cmd, c))  # fmt: skip
 
 
 RHS: dict[str, Rhs] = {"full": rhs_full, "simplified": rhs_simplified}
