@@ -1,0 +1,308 @@
+"""One interface for every controller evaluated on a :class:`~quadgym.envs.QuadVectorEnv`.
+
+An agent has a ``name`` and ``act(obs, env) -> actions``: ``obs`` is the env's ``(N, D)``
+float32 observation, the result is ``(N, 4)`` actions in ``[-1, 1]``. Learned policies read
+only ``obs``; model-based baselines (LQR) may read the env's true state (``env.state``,
+``env.target``), which is what a state-feedback design assumes.
+
+* :class:`PPOAgent` - an SB3 PPO run directory (``model.zip``, ``vecnormalize.pkl``,
+  ``config.yaml``; see :func:`resolve_run`), deterministic actions on saved-stats-normalized
+  observations.
+* :class:`LQRAgent` - :class:`~quadgym.controllers.LQRController` (``rigid_body`` or
+  ``lag_aware``), rotor-speed commands mapped to actions by ``env.rotor_command_to_action``.
+"""
+
+from __future__ import annotations
+
+import pickle
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from quadgym.config import load_yaml
+from quadgym.controllers.lqr import DESIGNS, LQRController
+from quadgym.dynamics import QuadrotorParams
+from quadgym.tasks.config import TaskConfig
+
+DESIGN_ALIASES = {
+    "rigid_body": "rigid_body",
+    "rigid": "rigid_body",
+    "lqr-rigid": "rigid_body",
+    "lag_aware": "lag_aware",
+    "lag": "lag_aware",
+    "lqr-lag": "lag_aware",
+}
+DESIGN_NAMES = {"rigid_body": "lqr-rigid", "lag_aware": "lqr-lag"}
+
+
+class Agent:
+    """Base class: ``name`` plus ``act(obs, env)``; ``check(env)`` validates compatibility."""
+
+    name: str = "agent"
+
+    def act(self, obs: np.ndarray, env) -> np.ndarray:
+        """Actions ``(N, 4)`` in ``[-1, 1]`` for observations ``obs`` ``(N, D)`` of ``env``."""
+        raise NotImplementedError
+
+    def check(self, env) -> None:
+        """Raise ValueError if this agent cannot act on ``env`` (default: always fine)."""
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(name={self.name!r})"
+
+
+# --------------------------------------------------------------------------- LQR
+class LQRAgent(Agent):
+    """LQR state feedback on the env's true state (``env.state``, ``env.target``).
+
+    Args:
+        env: the env to act on; its ``params`` are the design model unless ``params`` is given.
+        design: ``"rigid_body"``/``"rigid"`` or ``"lag_aware"``/``"lag"``.
+        params: vehicle parameters to design on (trim thrust, mixer, lag, limits); default
+            ``env.params``. Sweeps pass the *nominal* vehicle here so the design does not see
+            a changed plant (see ``quadgym.evaluation.rollout``).
+        config_path: LQR weights YAML (default the packaged ``controller/lqr.yaml``).
+        name: display name (default ``lqr-rigid`` / ``lqr-lag``).
+    """
+
+    def __init__(
+        self,
+        env=None,
+        design: str = "lag_aware",
+        params: QuadrotorParams | None = None,
+        config_path: str | Path | None = None,
+        name: str | None = None,
+    ) -> None:
+        key = DESIGN_ALIASES.get(str(design))
+        if key is None:
+            raise ValueError(f"design must be one of {sorted(DESIGN_ALIASES)}, got {design!r}")
+        if params is None:
+            if env is None:
+                raise ValueError("LQRAgent needs env or params (the vehicle to design on)")
+            params = env.params
+        self.design = key
+        self.params = params
+        self.controller = LQRController.from_config(params, design=key, config_path=config_path)
+        self.name = name or DESIGN_NAMES[key]
+
+    def act(self, obs: np.ndarray, env) -> np.ndarray:
+        """Rotor-speed commands from the true state, as actions (clipped to [-1, 1])."""
+        cmd = self.controller.act(env.state, env.target)
+        return env.rotor_command_to_action(cmd)
+
+
+# --------------------------------------------------------------------------- PPO
+@dataclass(frozen=True)
+class ObsNormalizer:
+    """The observation transform of SB3 ``VecNormalize``: ``clip((o - mean)/sqrt(var+eps))``."""
+
+    mean: np.ndarray
+    var: np.ndarray
+    clip_obs: float
+    epsilon: float
+
+    @classmethod
+    def from_pickle(cls, path: str | Path) -> ObsNormalizer | None:
+        """Read a ``VecNormalize.save`` file; None when it did not normalize observations."""
+        with open(path, "rb") as fh:
+            vn = pickle.load(fh)
+        if not getattr(vn, "norm_obs", True):
+            return None
+        rms = vn.obs_rms
+        if isinstance(rms, dict):
+            raise ValueError(f"{path}: dict observation statistics are not supported")
+        return cls(
+            np.asarray(rms.mean, dtype=np.float64),
+            np.asarray(rms.var, dtype=np.float64),
+            float(vn.clip_obs),
+            float(vn.epsilon),
+        )
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        z = (np.asarray(obs, dtype=np.float64) - self.mean) / np.sqrt(self.var + self.epsilon)
+        return np.clip(z, -self.clip_obs, self.clip_obs).astype(np.float32)
+
+
+@dataclass(frozen=True)
+class RunFiles:
+    """Files of one training run (the run-directory contract of ``quadgym-train``)."""
+
+    run_dir: Path
+    model: Path
+    vecnormalize: Path | None
+    config: Path | None
+    best: bool
+
+
+def resolve_run(path: str | Path, best: bool = False) -> RunFiles:
+    """Locate model, normalization stats and config of a run.
+
+    ``path`` may be the run directory (``model.zip``, or ``best/best_model.zip`` with
+    ``best=True``), its ``best/`` subdirectory, or a ``.zip`` model file. ``config.yaml`` is
+    looked up next to the model and one level up. Raises FileNotFoundError naming what is
+    missing.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"run directory {str(path)!r} does not exist")
+    if p.is_file():
+        if p.suffix != ".zip":
+            raise FileNotFoundError(f"{str(path)!r} is neither a run directory nor a .zip model")
+        model, model_dir = p, p.parent
+        is_best = model_dir.name == "best"
+    else:
+        if best and (p / "best").is_dir():
+            p = p / "best"
+        is_best = p.name == "best"
+        names = ("best_model.zip", "model.zip") if is_best else ("model.zip",)
+        found = [p / n for n in names if (p / n).is_file()]
+        if not found:
+            what = "best/best_model.zip" if best else "model.zip"
+            raise FileNotFoundError(f"no {what} in run directory {str(path)!r}")
+        model, model_dir = found[0], p
+    run_dir = model_dir.parent if is_best else model_dir
+    vecnorm = model_dir / "vecnormalize.pkl"
+    if not vecnorm.is_file():
+        vecnorm = None
+        if is_best and (run_dir / "vecnormalize.pkl").is_file():
+            vecnorm = run_dir / "vecnormalize.pkl"
+            warnings.warn(
+                f"{model_dir} has no vecnormalize.pkl; using the final statistics {vecnorm}",
+                stacklevel=2,
+            )
+    config = next(
+        (d / "config.yaml" for d in (model_dir, run_dir) if (d / "config.yaml").is_file()), None
+    )
+    return RunFiles(run_dir, model, vecnorm, config, is_best)
+
+
+class PPOAgent(Agent):
+    """A trained SB3 policy: normalizes observations with the saved stats, deterministic actions.
+
+    Args:
+        model: an SB3 model (anything with ``predict`` and ``observation_space``).
+        normalizer: the saved VecNormalize observation transform, or None.
+        task_config: the TaskConfig the policy was trained on (for :meth:`check`), or None.
+        name: display name.
+    """
+
+    def __init__(
+        self,
+        model,
+        normalizer: ObsNormalizer | None = None,
+        task_config: TaskConfig | None = None,
+        name: str = "ppo",
+    ) -> None:
+        self.model = model
+        self.normalizer = normalizer
+        self.task_config = task_config
+        self.name = name
+        self.files: RunFiles | None = None
+        self.run_config: dict[str, Any] = {}
+        self._train_obs_names: list[str] | None = None
+        self._checked: set[int] = set()
+
+    @classmethod
+    def from_run(
+        cls, run_dir: str | Path, best: bool = False, name: str | None = None, device: str = "cpu"
+    ) -> PPOAgent:
+        """Load a run directory (see :func:`resolve_run`); ``best`` picks ``best/``."""
+        from stable_baselines3 import PPO
+
+        from quadgym.envs.vector import load_task_config
+
+        files = resolve_run(run_dir, best)
+        run_config: dict[str, Any] = {}
+        task_config = None
+        if files.config is not None:
+            run_config = load_yaml(files.config)
+            if "env" in run_config:
+                task_config = load_task_config(config=run_config["env"])
+        else:
+            warnings.warn(
+                f"{files.run_dir} has no config.yaml: the policy's task config is "
+                "unknown, only the observation size is checked",
+                stacklevel=2,
+            )
+        model = PPO.load(str(files.model), device=device)
+        normalizer = (
+            None if files.vecnormalize is None else ObsNormalizer.from_pickle(files.vecnormalize)
+        )
+        dim = int(np.prod(model.observation_space.shape))
+        if normalizer is not None and normalizer.mean.shape != (dim,):
+            raise ValueError(
+                f"{files.vecnormalize}: statistics have shape {normalizer.mean.shape}"
+                f" but the policy observes {dim} values"
+            )
+        label = name or f"ppo-{files.run_dir.name}" + ("-best" if files.best else "")
+        agent = cls(model, normalizer, task_config, label)
+        agent.files = files
+        agent.run_config = run_config
+        return agent
+
+    def train_observation_names(self) -> list[str] | None:
+        """Observation layout of the training env (from its config), or None if unknown."""
+        if self._train_obs_names is None and self.task_config is not None:
+            from quadgym.envs.vector import QuadVectorEnv
+
+            self._train_obs_names = list(
+                QuadVectorEnv(1, config=self.task_config).observation_names
+            )
+        return self._train_obs_names
+
+    def check(self, env) -> None:
+        """Observation size/layout and action meaning must match the training env."""
+        space = self.model.observation_space
+        want = env.single_observation_space.shape
+        if tuple(space.shape) != tuple(want):
+            raise ValueError(
+                f"policy {self.name!r} observes shape {tuple(space.shape)} but the env gives "
+                f"{tuple(want)} (observation config {env.cfg.observation}); evaluate with the "
+                "run's env config"
+            )
+        act_shape = getattr(self.model.action_space, "shape", None)
+        if act_shape is not None and tuple(act_shape) != tuple(env.single_action_space.shape):
+            raise ValueError(
+                f"policy {self.name!r} outputs actions of shape {tuple(act_shape)}, "
+                f"the env expects {env.single_action_space.shape}"
+            )
+        if self.task_config is not None:
+            names = self.train_observation_names()
+            if names != list(env.observation_names):
+                diff = [
+                    (i, a, b)
+                    for i, (a, b) in enumerate(zip(names, env.observation_names))
+                    if a != b
+                ]
+                raise ValueError(
+                    f"policy {self.name!r} was trained on a different observation "
+                    f"layout (first differences (index, trained, env): {diff[:3]})"
+                )
+            if self.task_config.action_mode != env.cfg.action_mode:
+                raise ValueError(
+                    f"policy {self.name!r} was trained with action_mode="
+                    f"{self.task_config.action_mode!r}, the env uses {env.cfg.action_mode!r}"
+                )
+        self._checked.add(id(env))
+
+    def act(self, obs: np.ndarray, env) -> np.ndarray:
+        """Deterministic ``model.predict`` on normalized observations."""
+        if id(env) not in self._checked:
+            self.check(env)
+        x = obs if self.normalizer is None else self.normalizer(obs)
+        actions, _ = self.model.predict(x, deterministic=True)
+        return np.asarray(actions, dtype=np.float32).reshape(len(obs), -1)
+
+
+def make_lqr_agents(
+    spec: str,
+    env=None,
+    params: QuadrotorParams | None = None,
+    config_path: str | Path | None = None,
+) -> list[LQRAgent]:
+    """``"lqr"`` -> both designs; ``"lqr-rigid"``/``"lqr-lag"`` (or design names) -> one."""
+    designs = DESIGNS if spec == "lqr" else (spec,)
+    return [LQRAgent(env, d, params=params, config_path=config_path) for d in designs]

@@ -1,0 +1,246 @@
+"""Vectorized evaluation rollouts: N episodes at once, every agent on the same seeded starts.
+
+:func:`rollout` creates ``QuadVectorEnv(num_envs=episodes, autoreset_mode="disabled")``,
+resets it with ``seed`` and steps until every env has ended once. An env that has ended keeps
+being stepped (with zero actions) so that the random streams (wind gusts, IMU noise) of the
+others stay aligned across agents, but its recorded data is frozen at the end. With the same
+config and seed every agent therefore sees the same initial states, the same waypoints and the
+same wind draws; :func:`compare` asserts the initial states.
+
+Plant changes (``plant=``): the env is built on the *nominal* vehicle (its config's vehicle
+file), which fixes the action/observation interface (hover command, command scale) and what
+model-based agents designed from ``env.params`` see; only the simulated physics uses ``plant``.
+This is how a real vehicle whose mass or motors differ from the model behaves, and it keeps the
+comparison fair: neither the policy nor the LQR is told about the change.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from quadgym.dynamics import QuadrotorDynamics, QuadrotorParams
+from quadgym.dynamics import state as S
+from quadgym.envs.vector import QuadVectorEnv
+from quadgym.evaluation.agents import Agent
+from quadgym.tasks import core
+from quadgym.tasks.config import TaskConfig
+
+
+@dataclass
+class Trajectories:
+    """Recorded rollout of one agent: samples ``(T+1, N, ...)``, actions ``(T, N, ...)``.
+
+    Sample ``k`` is the state after ``k`` control steps (``k = 0``: after reset). Env ``i``
+    ended after ``length[i]`` steps; samples ``k > length[i]`` (and actions ``k >= length[i]``)
+    are frozen copies of its last values (see :meth:`sample_mask`).
+    """
+
+    agent: str
+    task: str
+    dt: float
+    position: np.ndarray  # (T+1, N, 3) NED m
+    target: np.ndarray  # (T+1, N, 3) current target, NED m
+    attitude: np.ndarray  # (T+1, N, 3) Euler phi, theta, psi, rad
+    velocity: np.ndarray  # (T+1, N, 3) world NED m/s
+    actions: np.ndarray  # (T, N, 4) clipped actions
+    rotor_commands: np.ndarray  # (T, N, 4) rad/s
+    length: np.ndarray  # (N,) steps until the episode ended
+    reason: np.ndarray  # (N,) str: time_limit, completed, ground, flipped, ...
+    success: np.ndarray  # (N,) bool (env's is_success)
+    final_distance: np.ndarray  # (N,) m (env's final_distance_m)
+    initial_state: np.ndarray  # (N, 16)
+    hover_command: float  # rad/s, the nominal hover rotor command
+    success_radius_m: float
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def episodes(self) -> int:
+        """Number of episodes N."""
+        return self.length.shape[0]
+
+    @property
+    def time(self) -> np.ndarray:
+        """Sample times ``(T+1,)`` in seconds."""
+        return np.arange(self.position.shape[0]) * self.dt
+
+    def sample_mask(self) -> np.ndarray:
+        """``(T+1, N)`` True where sample ``k`` belongs to the episode (``k <= length``)."""
+        return np.arange(self.position.shape[0])[:, None] <= self.length[None, :]
+
+    def action_mask(self) -> np.ndarray:
+        """``(T, N)`` True where action ``k`` was applied in the episode (``k < length``)."""
+        return np.arange(self.actions.shape[0])[:, None] < self.length[None, :]
+
+    @property
+    def error(self) -> np.ndarray:
+        """Position error vector ``(T+1, N, 3)`` to the current target."""
+        return self.position - self.target
+
+    @property
+    def distance(self) -> np.ndarray:
+        """Distance to the current target ``(T+1, N)``."""
+        return np.linalg.norm(self.error, axis=-1)
+
+    def masked(self, values: np.ndarray) -> np.ndarray:
+        """``values`` (T+1, N, ...) as float with NaN outside the episode (for plotting)."""
+        out = np.array(values, dtype=np.float64)
+        mask = self.sample_mask() if out.shape[0] == self.position.shape[0] else self.action_mask()
+        out[~mask] = np.nan
+        return out
+
+
+def apply_plant(env: QuadVectorEnv, plant: QuadrotorParams) -> None:
+    """Simulate ``plant`` in ``env`` while keeping the env's nominal interface (module doc)."""
+    if not hasattr(env, "_coeffs") or not hasattr(env, "dynamics"):
+        raise RuntimeError("QuadVectorEnv internals changed: cannot substitute the plant")
+    if env.cfg.randomization.enabled:
+        raise ValueError(
+            "a changed plant (vehicle sweep/override) cannot be combined with "
+            "randomization.* (the randomization redraws the plant at reset)"
+        )
+    dyn = QuadrotorDynamics(plant, env.dt, env.cfg.physics_substeps, env.cfg.integrator)
+    env.dynamics = dyn
+    env._coeffs = dyn.coefficients
+
+
+def make_env(
+    config: TaskConfig,
+    episodes: int,
+    plant: QuadrotorParams | None = None,
+    vehicle: QuadrotorParams | None = None,
+) -> QuadVectorEnv:
+    """The evaluation env: ``episodes`` envs, autoreset disabled, optional plant change."""
+    env = QuadVectorEnv(
+        num_envs=episodes, config=config, autoreset_mode="disabled", vehicle=vehicle
+    )
+    if plant is not None:
+        apply_plant(env, plant)
+    return env
+
+
+def rollout(
+    agent: Agent,
+    config: TaskConfig,
+    episodes: int = 100,
+    seed: int = 0,
+    plant: QuadrotorParams | None = None,
+    vehicle: QuadrotorParams | None = None,
+    env: QuadVectorEnv | None = None,
+) -> Trajectories:
+    """Run ``episodes`` episodes of ``agent`` at once; every env runs until it ends once.
+
+    Args:
+        agent: the controller (:class:`~quadgym.evaluation.agents.Agent`).
+        config: the task config.
+        episodes: number of episodes N (= number of parallel envs).
+        seed: reset seed; the same seed gives every agent the same starts (and wind).
+        plant: vehicle to simulate instead of the nominal one (module docstring).
+        vehicle: nominal vehicle instead of ``config.vehicle`` (interface and env.params).
+        env: reuse an env built by :func:`make_env` (it is reset here).
+    """
+    if env is None:
+        env = make_env(config, episodes, plant, vehicle)
+    n = env.num_envs
+    agent.check(env)
+    T = env.max_steps
+    pos = np.empty((T + 1, n, 3))
+    tgt = np.empty((T + 1, n, 3))
+    att = np.empty((T + 1, n, 3))
+    vel = np.empty((T + 1, n, 3))
+    acts = np.zeros((T, n, 4))
+    cmds = np.zeros((T, n, 4))
+    length = np.full(n, T, dtype=np.int64)
+    reason = np.full(n, "", dtype=object)
+    success = np.zeros(n, dtype=bool)
+    final_dist = np.full(n, np.nan)
+
+    obs, _ = env.reset(seed=seed)
+    x0 = env.state
+    pos[0], tgt[0], att[0] = x0[:, S.POSITION], env.target, x0[:, S.EULER]
+    vel[0] = _world_velocity(x0, env.params)
+    done = np.zeros(n, dtype=bool)
+    last = 0
+    with np.errstate(all="ignore"):
+        for t in range(T):
+            a = np.asarray(agent.act(obs, env), dtype=np.float64)
+            if a.shape != (n, 4):
+                raise ValueError(
+                    f"agent {agent.name!r} returned actions of shape {a.shape}, expected ({n}, 4)"
+                )
+            a = np.clip(np.nan_to_num(a, nan=0.0), -1.0, 1.0)
+            a[done] = 0.0
+            cmd = env.action_to_rotor_command(a.T).T
+            obs, _, term, trunc, info = env.step(a)
+            x = env.state
+            live = ~done
+            acts[t] = np.where(live[:, None], a, acts[t - 1]) if t else a
+            cmds[t] = np.where(live[:, None], cmd, cmds[t - 1]) if t else cmd
+            pos[t + 1] = np.where(live[:, None], x[:, S.POSITION], pos[t])
+            tgt[t + 1] = np.where(live[:, None], env.target, tgt[t])
+            att[t + 1] = np.where(live[:, None], x[:, S.EULER], att[t])
+            vel[t + 1] = np.where(live[:, None], _world_velocity(x, env.params), vel[t])
+            ended = (term | trunc) & live
+            last = t + 1
+            if ended.any():
+                reason[ended] = info["reason"][ended]
+                success[ended] = info["is_success"][ended]
+                final_dist[ended] = info["final_distance_m"][ended]
+                length[ended] = t + 1
+                done |= ended
+                if done.all():
+                    break
+    sl = slice(0, last + 1)
+    return Trajectories(
+        agent=agent.name,
+        task=env.cfg.task,
+        dt=env.dt,
+        position=pos[sl],
+        target=tgt[sl],
+        attitude=att[sl],
+        velocity=vel[sl],
+        actions=acts[:last],
+        rotor_commands=cmds[:last],
+        length=length,
+        reason=reason.astype(str),
+        success=success,
+        final_distance=final_dist,
+        initial_state=x0,
+        hover_command=float(env.params.omega_hover_cmd_rad_s),
+        success_radius_m=float(env.cfg.termination.success_radius_m),
+        meta={"seed": seed, "episodes": n, "max_steps": T},
+    )
+
+
+def _world_velocity(x: np.ndarray, params: QuadrotorParams) -> np.ndarray:
+    """World-frame (NED) velocity ``(N, 3)`` of states ``x`` ``(N, 16)``."""
+    X = x.T
+    return core.world_velocity(X, core.rotation_rows(X[S.PHI], X[S.THETA], X[S.PSI]), params).T
+
+
+def compare(
+    agents: Sequence[Agent],
+    config: TaskConfig,
+    episodes: int = 100,
+    seed: int = 0,
+    plant: QuadrotorParams | None = None,
+    vehicle: QuadrotorParams | None = None,
+) -> list[Trajectories]:
+    """:func:`rollout` for each agent on one env (same seed -> same starts, asserted)."""
+    env = make_env(config, episodes, plant, vehicle)
+    out: list[Trajectories] = []
+    try:
+        for agent in agents:
+            traj = rollout(agent, config, episodes, seed, env=env)
+            if out and not np.array_equal(traj.initial_state, out[0].initial_state):
+                raise RuntimeError(
+                    f"agent {agent.name!r} started from different initial states "
+                    f"than {out[0].agent!r} with seed {seed}"
+                )
+            out.append(traj)
+    finally:
+        env.close()
+    return out
