@@ -1,0 +1,265 @@
+"""PNG plots of evaluation results (matplotlib ``Figure`` + Agg canvas; no pyplot state).
+
+Every figure overlays all agents (one colour each). Sample episodes are the same episode
+indices for every agent, so with the shared seed they start from the same states. Medians over
+time use the episodes still running at that time. Files are written atomically (temp file in
+the same directory, then ``os.replace``).
+"""
+
+from __future__ import annotations
+
+import io
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from quadgym.config import atomic_write_bytes
+from quadgym.evaluation.rollout import Trajectories
+
+COLORS = (
+    "tab:blue",
+    "tab:orange",
+    "tab:green",
+    "tab:red",
+    "tab:purple",
+    "tab:brown",
+    "tab:pink",
+    "tab:gray",
+    "tab:olive",
+    "tab:cyan",
+)
+AXIS_LABELS = ("x (north) [m]", "y (east) [m]", "z (down) [m]")
+
+
+def save_figure(fig: Figure, path: str | Path, dpi: int = 110) -> Path:
+    """Render ``fig`` to PNG bytes and write them atomically to ``path``."""
+    FigureCanvasAgg(fig)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    atomic_write_bytes(path, buf.getvalue())
+    return Path(path)
+
+
+def _nanpercentile(x: np.ndarray, q, axis: int = 1) -> np.ndarray:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return np.nanpercentile(x, q, axis=axis)
+
+
+def _samples(traj: Trajectories, samples: int) -> np.ndarray:
+    return np.arange(min(samples, traj.episodes))
+
+
+def plot_trajectories_3d(
+    trajs: Sequence[Trajectories], path, samples: int = 5, title: str = ""
+) -> Path:
+    """3-D paths (altitude = -z up) of ``samples`` episodes per agent, start o, end x."""
+    fig = Figure(figsize=(7.5, 6.5))
+    ax = fig.add_subplot(projection="3d")
+    for c, traj in enumerate(trajs):
+        color = COLORS[c % len(COLORS)]
+        pos = traj.masked(traj.position)
+        for j, i in enumerate(_samples(traj, samples)):
+            p = pos[:, i]
+            ax.plot(
+                p[:, 0],
+                p[:, 1],
+                -p[:, 2],
+                color=color,
+                lw=1.2,
+                alpha=0.85,
+                label=traj.agent if j == 0 else None,
+            )
+            ax.scatter(p[0, 0], p[0, 1], -p[0, 2], color=color, marker="o", s=14)
+            k = traj.length[i]
+            ax.scatter(p[k, 0], p[k, 1], -p[k, 2], color=color, marker="x", s=24)
+    targets = np.unique(
+        np.concatenate([t.target[:, _samples(t, samples)].reshape(-1, 3) for t in trajs]), axis=0
+    )
+    ax.scatter(
+        targets[:, 0], targets[:, 1], -targets[:, 2], color="k", marker="*", s=60, label="target"
+    )
+    ax.set_xlabel("x (north) [m]")
+    ax.set_ylabel("y (east) [m]")
+    ax.set_zlabel("altitude -z [m]")
+    ax.set_title(title or f"trajectories ({min(samples, trajs[0].episodes)} sample episodes)")
+    ax.legend(loc="upper left", fontsize=8)
+    return save_figure(fig, path)
+
+
+def plot_axes_vs_time(
+    trajs: Sequence[Trajectories], path, samples: int = 5, title: str = ""
+) -> Path:
+    """Per-axis position error vs time: sample episodes (left), median |e| + IQR (right)."""
+    fig = Figure(figsize=(11, 8), layout="constrained")
+    axes = fig.subplots(3, 2, sharex=True)
+    for c, traj in enumerate(trajs):
+        color = COLORS[c % len(COLORS)]
+        t = traj.time
+        err = traj.masked(traj.error)
+        for a in range(3):
+            ax = axes[a, 0]
+            for j, i in enumerate(_samples(traj, samples)):
+                ax.plot(
+                    t,
+                    err[:, i, a],
+                    color=color,
+                    lw=0.9,
+                    alpha=0.8,
+                    label=traj.agent if (j == 0 and a == 0) else None,
+                )
+            q25, q50, q75 = _nanpercentile(np.abs(err[:, :, a]), [25, 50, 75])
+            axes[a, 1].plot(t, q50, color=color, lw=1.8, label=traj.agent if a == 0 else None)
+            axes[a, 1].fill_between(t, q25, q75, color=color, alpha=0.2, lw=0)
+    for a in range(3):
+        axes[a, 0].axhline(0.0, color="k", lw=0.6)
+        axes[a, 0].set_ylabel(f"error {AXIS_LABELS[a]}")
+        axes[a, 1].set_ylabel(f"|error| {AXIS_LABELS[a][0]} [m]")
+        axes[a, 1].set_yscale("log")
+        axes[a, 1].set_ylim(bottom=1e-4)
+    axes[0, 0].set_title("sample episodes (same starts for every agent)")
+    axes[0, 1].set_title("median |error| over episodes, 25-75 % band")
+    axes[2, 0].set_xlabel("time [s]")
+    axes[2, 1].set_xlabel("time [s]")
+    axes[0, 0].legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    return save_figure(fig, path)
+
+
+def plot_error_vs_time(
+    trajs: Sequence[Trajectories],
+    path,
+    samples: int = 5,
+    title: str = "",
+    tolerance: float | None = None,
+) -> Path:
+    """Distance to target vs time: median + 25-75 % band (thick), sample episodes (thin)."""
+    fig = Figure(figsize=(9, 5), layout="constrained")
+    ax = fig.subplots()
+    for c, traj in enumerate(trajs):
+        color = COLORS[c % len(COLORS)]
+        t = traj.time
+        dist = traj.masked(traj.distance)
+        for i in _samples(traj, samples):
+            ax.plot(t, dist[:, i], color=color, lw=0.7, alpha=0.45)
+        q25, q50, q75 = _nanpercentile(dist, [25, 50, 75])
+        ax.plot(t, q50, color=color, lw=2.0, label=f"{traj.agent} (median)")
+        ax.fill_between(t, q25, q75, color=color, alpha=0.18, lw=0)
+    tol = trajs[0].success_radius_m if tolerance is None else tolerance
+    ax.axhline(tol, color="k", ls="--", lw=0.8, label=f"tolerance {tol:g} m")
+    ax.set_yscale("log")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("distance to target [m]")
+    ax.set_title(title or "position error")
+    ax.legend(fontsize=8)
+    return save_figure(fig, path)
+
+
+def _bar(ax, names, values, color, title, err=None, fmt="{:.3g}"):
+    x = np.arange(len(names))
+    vals = np.asarray(values, dtype=float)
+    shown = np.nan_to_num(vals, nan=0.0)
+    ax.bar(x, shown, color=color)
+    if err is not None:
+        upper = np.nan_to_num(np.asarray(err, dtype=float) - shown, nan=0.0).clip(0)
+        ax.errorbar(
+            x, shown, yerr=[np.zeros_like(upper), upper], fmt="none", ecolor="k", capsize=3, lw=0.8
+        )
+    for xi, v in zip(x, vals):
+        ax.annotate(
+            "n/a" if not np.isfinite(v) else fmt.format(v),
+            (xi, 0 if not np.isfinite(v) else v),
+            ha="center",
+            va="bottom",
+            fontsize=7,
+        )
+    ax.set_xticks(x, names, rotation=20, ha="right", fontsize=8)
+    ax.set_title(title, fontsize=9)
+
+
+def plot_summary(rows: Sequence[dict[str, Any]], path, title: str = "") -> Path:
+    """Bars per agent: success, crash, final error (median, whisker to p95), RMS error,
+    settling time (median), control effort."""
+    names = [r["agent"] for r in rows]
+    colors = [COLORS[i % len(COLORS)] for i in range(len(rows))]
+    fig = Figure(figsize=(12, 6.5), layout="constrained")
+    axes = fig.subplots(2, 3).ravel()
+    g = lambda k: [r.get(k, np.nan) for r in rows]  # noqa: E731
+    _bar(axes[0], names, g("success_rate"), colors, "success rate", fmt="{:.0%}")
+    axes[0].set_ylim(0, 1.1)
+    _bar(axes[1], names, g("crash_rate"), colors, "crash rate", fmt="{:.0%}")
+    axes[1].set_ylim(0, 1.1)
+    _bar(
+        axes[2],
+        names,
+        g("final_error_median_m"),
+        colors,
+        "final error [m] (median, whisker p95)",
+        err=g("final_error_p95_m"),
+    )
+    _bar(axes[3], names, g("rms_error_mean_m"), colors, "RMS position error [m] (mean)")
+    _bar(axes[4], names, g("settling_time_median_s"), colors, "settling time [s] (median)")
+    _bar(axes[5], names, g("effort_mean"), colors, "control effort mean |a|^2")
+    for ax in axes[2:]:
+        top = ax.get_ylim()[1]
+        ax.set_ylim(0, top * 1.15 if top > 0 else 1)
+    if title:
+        fig.suptitle(title)
+    return save_figure(fig, path)
+
+
+def plot_sweep(rows: Sequence[dict[str, Any]], param: str, path, title: str = "") -> Path:
+    """Success rate and final error (median, p95 dashed) vs the swept value, per agent."""
+    fig = Figure(figsize=(11, 4.5), layout="constrained")
+    ax_s, ax_e = fig.subplots(1, 2)
+    agents = list(dict.fromkeys(r["agent"] for r in rows))
+    for c, name in enumerate(agents):
+        color = COLORS[c % len(COLORS)]
+        sub = [r for r in rows if r["agent"] == name]
+        x = np.array([float(r["sweep_value"]) for r in sub])
+        order = np.argsort(x)
+        x = x[order]
+        s = np.array([r["success_rate"] for r in sub])[order]
+        e = np.array([r["final_error_median_m"] for r in sub], dtype=float)[order]
+        e95 = np.array([r["final_error_p95_m"] for r in sub], dtype=float)[order]
+        ax_s.plot(x, s, "o-", color=color, label=name)
+        ax_e.plot(x, e, "o-", color=color, label=f"{name} median")
+        ax_e.plot(x, e95, "^--", color=color, lw=0.8, alpha=0.7, label=f"{name} p95")
+    ax_s.set_ylim(-0.05, 1.05)
+    ax_s.set_ylabel("success rate")
+    ax_e.set_yscale("log")
+    ax_e.set_ylabel("final error [m]")
+    for ax in (ax_s, ax_e):
+        ax.set_xlabel(param)
+        ax.grid(alpha=0.3)
+    ax_s.legend(fontsize=8)
+    ax_e.legend(fontsize=7)
+    fig.suptitle(title or f"sweep over {param}")
+    return save_figure(fig, path)
+
+
+def plot_all(
+    trajs: Sequence[Trajectories],
+    rows: Sequence[dict[str, Any]],
+    out_dir,
+    samples: int = 5,
+    title: str = "",
+    tolerance: float | None = None,
+) -> list[Path]:
+    """The standard set: 3-D, per-axis, error vs time, summary bars (returns the paths)."""
+    out = Path(out_dir)
+    suffix = f" - {title}" if title else ""
+    return [
+        plot_trajectories_3d(trajs, out / "trajectories_3d.png", samples, f"trajectories{suffix}"),
+        plot_axes_vs_time(trajs, out / "trajectories_axes.png", samples, f"per-axis error{suffix}"),
+        plot_error_vs_time(
+            trajs, out / "error_vs_time.png", samples, f"position error{suffix}", tolerance
+        ),
+        plot_summary(rows, out / "summary.png", f"summary{suffix}"),
+    ]
