@@ -1,0 +1,357 @@
+"""Evaluation: agents, vectorized rollouts, metrics and the ``quadgym-evaluate`` CLI."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import pickle
+import shutil
+
+import numpy as np
+import pytest
+
+from quadgym.cli.evaluate import main
+from quadgym.config import ConfigError, dump_yaml, to_dict
+from quadgym.envs import QuadVectorEnv, load_task_config
+from quadgym.evaluation import (
+    LQRAgent,
+    PPOAgent,
+    Trajectories,
+    compare,
+    episode_metrics,
+    make_env,
+    resolve_run,
+    rollout,
+)
+from quadgym.evaluation import metrics as M
+from quadgym.evaluation.agents import Agent
+from quadgym.evaluation.sweep import parse_sweep
+
+PNGS = ("trajectories_3d.png", "trajectories_axes.png", "error_vs_time.png", "summary.png")
+ROW_FIELDS = (
+    "agent", "success_rate", "crash_rate", "reasons", "final_error_mean_m",
+    "final_error_median_m", "final_error_p95_m", "rms_error_mean_m", "settling_time_median_s",
+    "overshoot_mean_m", "max_tilt_mean_deg", "effort_mean", "smoothness_mean",
+)  # fmt: skip
+SHORT = ["--set", "episode_s=2"]
+
+
+# --------------------------------------------------------------------------- fixtures
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    """A tiny PPO run directory written by hand (the run-directory contract)."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from quadgym.envs.sb3 import SB3VecEnv
+
+    d = tmp_path_factory.mktemp("run") / "tiny_ppo"
+    cfg = load_task_config("hover", episode_s=2.0)
+    venv = VecNormalize(SB3VecEnv(num_envs=4, config=cfg), norm_obs=True, norm_reward=True)
+    ppo_kwargs = {"n_steps": 32, "batch_size": 64, "n_epochs": 1,
+                  "policy_kwargs": {"net_arch": [16, 16]}}  # fmt: skip
+    model = PPO("MlpPolicy", venv, seed=0, device="cpu", verbose=0, **ppo_kwargs)
+    model.learn(256)
+    d.mkdir(parents=True)
+    config = {"env": to_dict(cfg), "ppo": ppo_kwargs, "train": {"num_envs": 4, "seed": 0}}
+    (d / "config.yaml").write_text(dump_yaml(config))
+    model.save(d / "model.zip")
+    venv.save(d / "vecnormalize.pkl")
+    (d / "best").mkdir()
+    shutil.copy(d / "model.zip", d / "best" / "best_model.zip")
+    shutil.copy(d / "vecnormalize.pkl", d / "best" / "vecnormalize.pkl")
+    (d / "summary.json").write_text(json.dumps({"timesteps": 256}))
+    return d
+
+
+def _read_csv(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+# --------------------------------------------------------------------------- agents
+def test_ppo_agent_normalizes_with_saved_stats(run_dir):
+    agent = PPOAgent.from_run(run_dir)
+    assert agent.name == "ppo-tiny_ppo" and agent.files.model.name == "model.zip"
+    with open(run_dir / "vecnormalize.pkl", "rb") as fh:
+        vn = pickle.load(fh)
+    env = QuadVectorEnv(6, config=agent.task_config)
+    obs, _ = env.reset(seed=3)
+    np.testing.assert_allclose(agent.normalizer(obs), vn.normalize_obs(obs), atol=1e-6)
+    expected, _ = agent.model.predict(vn.normalize_obs(obs), deterministic=True)
+    actions = agent.act(obs, env)
+    assert actions.shape == (6, 4) and actions.dtype == np.float32
+    np.testing.assert_allclose(actions, expected, atol=1e-6)
+    best = PPOAgent.from_run(run_dir, best=True)
+    assert best.files.model == run_dir / "best" / "best_model.zip"
+    assert best.name.endswith("-best")
+    assert resolve_run(run_dir / "best").config == run_dir / "config.yaml"
+
+
+def test_ppo_agent_rejects_other_observation_layout(run_dir):
+    agent = PPOAgent.from_run(run_dir)
+    with pytest.raises(ValueError, match="observes shape"):
+        agent.check(QuadVectorEnv(2, observation={"imu": True}))
+    # Same size, other meaning: next_target (+3) instead of imu (+3).
+    a = QuadVectorEnv(1, observation={"imu": True})
+    b = QuadVectorEnv(1, observation={"next_target": True})
+    assert a.single_observation_space.shape == b.single_observation_space.shape
+
+    class Stub:
+        observation_space = b.single_observation_space
+        action_space = b.single_action_space
+
+    with pytest.raises(ValueError, match="different observation layout"):
+        PPOAgent(Stub(), None, b.cfg, "x").check(a)
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        PPOAgent.from_run(run_dir / "nope")
+
+
+def test_lqr_agent_uses_true_state_and_env_params():
+    env = QuadVectorEnv(4)
+    env.reset(seed=0)
+    agent = LQRAgent(env, "lag")
+    assert agent.name == "lqr-lag" and agent.params is env.params
+    cmd = agent.controller.act(env.state, env.target)
+    np.testing.assert_array_equal(agent.act(None, env), env.rotor_command_to_action(cmd))
+    with pytest.raises(ValueError, match="design"):
+        LQRAgent(env, "pid")
+
+
+# --------------------------------------------------------------------------- rollout
+class _Recorder(Agent):
+    """Constant actions (per env); remembers the initial state it saw."""
+
+    def __init__(self, name, action=0.0):
+        self.name = name
+        self.action = action
+        self.seen = None
+
+    def act(self, obs, env):
+        if self.seen is None:
+            self.seen = env.state
+        a = np.broadcast_to(np.asarray(self.action, dtype=np.float32), (env.num_envs,))
+        return np.repeat(a[:, None], 4, axis=1)
+
+
+def test_same_seed_same_initial_states_across_agents():
+    cfg = load_task_config("hover", episode_s=1.0, wind={"enabled": True})
+    env = make_env(cfg, 16)
+    agents = [_Recorder("zero"), LQRAgent(env, "rigid"), _Recorder("zero2")]
+    trajs = compare(agents, cfg, episodes=16, seed=7)
+    for tr in trajs[1:]:
+        assert np.array_equal(tr.initial_state, trajs[0].initial_state)
+    assert np.array_equal(agents[0].seen, agents[2].seen)
+    assert np.array_equal(agents[0].seen, trajs[0].initial_state)
+    other = rollout(_Recorder("z"), cfg, episodes=16, seed=8)
+    assert not np.array_equal(other.initial_state, trajs[0].initial_state)
+
+
+def test_rollout_freezes_finished_episodes():
+    cfg = load_task_config("hover", episode_s=3.0)
+    falling = np.arange(8) % 2 == 0  # minimum thrust: these hit the ground early
+    tr = rollout(_Recorder("mixed", np.where(falling, -1.0, 0.0)), cfg, episodes=8, seed=0)
+    assert tr.position.shape[1:] == (8, 3) and tr.actions.shape[1:] == (8, 4)
+    assert np.all(tr.length[falling] < cfg.max_steps)
+    assert set(tr.reason[falling]) == {"ground"}
+    assert tr.position.shape[0] == cfg.max_steps + 1  # the others ran to the time limit
+    for i in np.flatnonzero(falling):  # frozen after the end
+        k = tr.length[i]
+        assert np.all(tr.position[k:, i] == tr.position[k, i])
+        assert tr.position[k, i, 2] > 0.0  # below the ground (z down)
+    ep = episode_metrics(tr)
+    assert ep["crashed"][falling].all() and not ep["success"][falling].any()
+    assert np.isnan(ep["settling_time_s"][falling]).all()
+    np.testing.assert_array_equal(ep["episode_s"], tr.length * cfg.dt)
+
+
+# --------------------------------------------------------------------------- metrics
+def _synthetic(err, dt=0.1, length=None, target=(0.0, 0.0, -2.0), actions=None):
+    """Trajectories whose position error is ``err`` (T+1, N, 3)."""
+    err = np.asarray(err, dtype=float)
+    t1, n = err.shape[:2]
+    tgt = np.broadcast_to(np.asarray(target), err.shape).copy()
+    acts = np.zeros((t1 - 1, n, 4)) if actions is None else actions
+    length = np.full(n, t1 - 1) if length is None else np.asarray(length)
+    return Trajectories(
+        agent="syn", task="hover", dt=dt, position=tgt + err, target=tgt,
+        attitude=np.zeros((t1, n, 3)), velocity=np.zeros((t1, n, 3)), actions=acts,
+        rotor_commands=np.full((t1 - 1, n, 4), 150.0), length=length,
+        reason=np.array(["time_limit"] * n), success=np.ones(n, bool),
+        final_distance=np.linalg.norm(err[length, np.arange(n)], axis=-1),
+        initial_state=np.zeros((n, 16)), hover_command=150.0, success_radius_m=0.1,
+    )  # fmt: skip
+
+
+def test_exponential_decay_settling_and_rms():
+    dt, tau, e0 = 0.01, 0.5, 1.0
+    t = np.arange(1001) * dt
+    e = e0 * np.exp(-t / tau)
+    err = np.zeros((t.size, 1, 3))
+    err[:, 0, 0] = e
+    ep = episode_metrics(_synthetic(err, dt=dt), settle_tol_m=0.1)
+    # e < 0.1 from t = tau ln(10) on, sampled at dt
+    expected = math.ceil(tau * math.log(10) / dt - 1e-9) * dt
+    assert ep["settling_time_s"][0] == pytest.approx(expected, abs=1e-9)
+    rms = math.sqrt(np.mean(e**2))
+    assert ep["rms_error_m"][0] == pytest.approx(rms, rel=1e-12)
+    # continuous limit: sqrt(e0^2 tau / (2 T))
+    assert rms == pytest.approx(math.sqrt(tau / (2 * t[-1])), rel=0.02)
+    assert ep["overshoot_m"][0] == 0.0 and ep["overshoot_pct"][0] == 0.0
+    assert ep["final_error_m"][0] == pytest.approx(e[-1])
+
+
+def test_settling_nan_when_not_settled_and_zero_when_always_inside():
+    err = np.zeros((11, 3, 3))
+    err[:, 0, 2] = 0.05  # always inside
+    err[:, 1, 2] = np.linspace(1, 0.2, 11)  # never inside
+    err[:, 2, 2] = np.r_[np.ones(5), np.zeros(5), 1.0]  # leaves again at the end
+    st = episode_metrics(_synthetic(err), settle_tol_m=0.1)["settling_time_s"]
+    assert st[0] == 0.0 and np.isnan(st[1]) and np.isnan(st[2])
+    # only samples inside the episode count: end the third episode at step 9
+    st = M.settling_time(np.linalg.norm(err, axis=-1), np.array([10, 10, 9]), 0.1, 0.1)
+    assert st[2] == pytest.approx(0.5)
+
+
+def test_known_overshoot_along_initial_direction_and_per_axis():
+    dt = 0.01
+    t = np.arange(801) * dt
+    zeta, wn = 0.3, 4.0
+    wd = wn * math.sqrt(1 - zeta**2)
+    phi = math.atan2(zeta, math.sqrt(1 - zeta**2))
+    # step response of a 2nd-order system from 1 to 0: overshoot exp(-pi zeta / sqrt(1-z^2))
+    s = np.exp(-zeta * wn * t) * np.cos(wd * t - phi) / math.cos(phi)
+    direction = np.array([3.0, 0.0, -4.0]) / 5.0
+    err = (2.0 * s)[:, None, None] * direction[None, None, :]
+    ep = episode_metrics(_synthetic(err, dt=dt))
+    expected = math.exp(-math.pi * zeta / math.sqrt(1 - zeta**2))
+    assert ep["overshoot_pct"][0] == pytest.approx(100 * expected, rel=1e-3)
+    assert ep["overshoot_m"][0] == pytest.approx(2.0 * expected, rel=1e-3)
+    assert ep["overshoot_x_m"][0] == pytest.approx(2.0 * 0.6 * expected, rel=1e-3)
+    assert ep["overshoot_z_m"][0] == pytest.approx(2.0 * 0.8 * expected, rel=1e-3)
+    assert np.isnan(ep["overshoot_y_m"][0])  # starts within 1 cm
+
+
+def test_effort_smoothness_and_tilt():
+    n_steps = 10
+    acts = np.zeros((n_steps, 1, 4))
+    acts[:, 0, 0] = np.tile([0.5, -0.5], n_steps // 2)
+    tr = _synthetic(np.zeros((n_steps + 1, 1, 3)) + 0.01, actions=acts)
+    tr.attitude[3, 0] = [0.3, 0.4, 1.0]
+    ep = episode_metrics(tr)
+    assert ep["effort"][0] == pytest.approx(0.25)
+    assert ep["smoothness"][0] == pytest.approx(1.0)
+    assert ep["max_tilt_deg"][0] == pytest.approx(math.degrees(math.acos(
+        math.cos(0.3) * math.cos(0.4))))  # fmt: skip
+
+
+# --------------------------------------------------------------------------- CLI
+def test_cli_lqr_hover_100_episodes(tmp_path, capsys):
+    out = tmp_path / "lqr"
+    assert main(["--controller", "lqr", "--episodes", "100", "--seed", "0",
+                 "--out", str(out)]) == 0  # fmt: skip
+    table = capsys.readouterr().out
+    assert "lqr-rigid" in table and "lqr-lag" in table
+    doc = json.loads((out / "metrics.json").read_text())
+    rows = {r["agent"]: r for r in doc["rows"]}
+    assert set(rows) == {"lqr-rigid", "lqr-lag"}
+    for row in rows.values():
+        assert row["episodes"] == 100
+        assert row["success_rate"] >= 0.99, row
+        assert row["crash_rate"] == 0.0
+        assert row["lqr_design_model"] == "nominal"
+        for key in ROW_FIELDS:
+            assert key in row
+    csv_rows = _read_csv(out / "metrics.csv")
+    assert [r["agent"] for r in csv_rows] == ["lqr-rigid", "lqr-lag"]
+    assert "reason_time_limit" in csv_rows[0]
+    for png in PNGS:
+        assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not list(out.glob(".*.tmp"))
+
+
+def test_cli_policy_and_lqr(run_dir, tmp_path, capsys):
+    out = tmp_path / "ppo"
+    argv = ["--policy", str(run_dir), "--controller", "lqr-lag", "--episodes", "8",
+            "--out", str(out), "--save-trajectories"]  # fmt: skip
+    assert main(argv) == 0
+    doc = json.loads((out / "metrics.json").read_text())
+    assert [r["agent"] for r in doc["rows"]] == ["ppo-tiny_ppo", "lqr-lag"]
+    assert doc["config"]["episode_s"] == 2.0  # the run's config.yaml
+    assert doc["rows"][0]["kind"] == "ppo" and doc["rows"][0]["episodes"] == 8
+    for png in PNGS:
+        assert (out / png).is_file()
+    data = np.load(out / "trajectories.npz")
+    assert data["ppo-tiny_ppo/position"].shape[1:] == (8, 3)
+    np.testing.assert_array_equal(data["ppo-tiny_ppo/initial_state"],
+                                  data["lqr-lag/initial_state"])  # fmt: skip
+    assert main(["--policy", str(run_dir / "best"), "--episodes", "2", "--no-plots",
+                 "--out", str(tmp_path / "best")]) == 0  # fmt: skip
+    assert "ppo-tiny_ppo-best" in capsys.readouterr().out
+
+
+def test_cli_mass_sweep_one_row_per_agent_and_value(tmp_path):
+    out = tmp_path / "sweep"
+    common = ["--controller", "lqr", "--episodes", "10", "--sweep", "mass=0.7,1.0,1.3",
+              "--set", "episode_s=6"]  # fmt: skip
+    assert main([*common, "--out", str(out), "--samples", "2"]) == 0
+    rows = json.loads((out / "metrics.json").read_text())["rows"]
+    keys = [(r["agent"], r["sweep_value"]) for r in rows]
+    assert sorted(keys) == sorted((a, v) for a in ("lqr-rigid", "lqr-lag")
+                                  for v in (0.7, 1.0, 1.3))  # fmt: skip
+    assert len(_read_csv(out / "metrics.csv")) == 6
+    assert (out / "sweep.png").is_file() and (out / "mass=1.3" / "summary.png").is_file()
+    # Nominal design on a heavier plant: the missing trim thrust shows as a height offset.
+    err = {(r["agent"], r["sweep_value"]): r["final_error_median_m"] for r in rows}
+    assert err[("lqr-rigid", 1.3)] > 0.5 > 10 * err[("lqr-rigid", 1.0)]
+    # --lqr-retune designs on the changed plant and removes the offset
+    out2 = tmp_path / "retune"
+    assert main([*common, "--out", str(out2), "--lqr-retune", "--no-plots"]) == 0
+    rows2 = json.loads((out2 / "metrics.json").read_text())["rows"]
+    r = next(r for r in rows2 if r["agent"] == "lqr-rigid" and r["sweep_value"] == 1.3)
+    assert r["lqr_design_model"] == "plant" and r["final_error_median_m"] < 0.5 * err[
+        ("lqr-rigid", 1.3)]  # fmt: skip
+
+
+def test_parse_sweep_forms():
+    s = parse_sweep("mass=0.7,1.0,1.3")
+    assert (s.kind, s.values) == ("scale", (0.7, 1.0, 1.3))
+    assert s.changes(0.7) == ({}, {"mass_kg": ("scale", 0.7)})
+    s = parse_sweep("vehicle.mass_kg=2.0,3.4")
+    assert s.kind == "vehicle" and s.changes(2.0)[1] == {"mass_kg": ("abs", 2.0)}
+    s = parse_sweep("wind.mean_speed_m_s=0,2,4")
+    assert s.kind == "task" and s.changes(2) == ({"wind": {"mean_speed_m_s": 2}}, {})
+    for bad in ("mass", "mass=", "mass=1,,2", "mass=a,b", "=1,2", "vehicle.wings=1,2",
+                "mass=0,1", "mass=1,1"):  # fmt: skip
+        with pytest.raises(ConfigError):
+            parse_sweep(bad)
+
+
+@pytest.mark.parametrize(
+    ("argv", "arg"),
+    [
+        (["--controller", "pid"], "--controller"),
+        (["--policy", "/nonexistent/run"], "--policy"),
+        (["--sweep", "mass"], "--sweep"),
+        (["--sweep", "mass=1,x"], "--sweep"),
+        (["--sweep", "nosuchkey=1,2"], "--sweep"),
+        (["--sweep", "vehicle.mass_kg=-1,2"], "--sweep"),
+        (["--set", "episode_s"], "--set"),
+        (["--set", "wind.nope=1"], "--set"),
+        (["--episodes", "0"], "--episodes"),
+        (["--config", "/nonexistent.yaml"], "--config"),
+    ],
+)
+def test_cli_bad_arguments_exit_2(argv, arg, tmp_path, capsys):
+    assert main([*argv, "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert arg in err, err
+    assert not (tmp_path / "x" / "metrics.json").exists()
+
+
+def test_cli_policy_observation_mismatch_exit_2(run_dir, tmp_path, capsys):
+    argv = ["--policy", str(run_dir), "--set", "observation.imu=true", "--out", str(tmp_path)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "--policy" in err and "observes shape" in err
