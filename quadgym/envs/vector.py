@@ -247,7 +247,7 @@ class QuadVectorEnv(gym.vector.VectorEnv):
         self._reset_envs(mask)
         self._autoreset[mask] = False
         self._needs_reset = False
-        obs = self._observe(self._rot(), self._disturbance)
+        obs = self._observe(self._rot())
         return obs, {}
 
     def _reset_envs(self, mask: np.ndarray) -> None:
