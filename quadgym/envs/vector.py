@@ -266,6 +266,15 @@ class QuadVectorEnv(gym.vector.VectorEnv):
         if cfg.wind.enabled:
             self._air_mean[:, idx] = wind.sample_mean_wind(rng, k, cfg.wind)
             self._gust[:, idx] = wind.sample_gust(rng, k, cfg.wind)
+            # The first step of the episode feels this episode's wind, not the last one's.
+            if self._disturbance is None:
+                self._disturbance = np.zeros((6, self.num_envs))
+            Xk = self._X[:, idx]
+            rot = core.rotation_rows(Xk[S.PHI], Xk[S.THETA], Xk[S.PSI])
+            self._disturbance[:, idx] = wind.wind_disturbance(
+                self._air_mean[:, idx] + self._gust[:, idx], core.world_velocity(Xk, rot, p),
+                rot, cfg.wind,
+            )  # fmt: skip
         if cfg.randomization.enabled:
             self._randomize(idx, rng)
         if cfg.observation.imu:
