@@ -328,17 +328,25 @@ class QuadVectorEnv(gym.vector.VectorEnv):
         cmd = self.action_to_rotor_command(a)
         d = self._disturbance
         if n == 1:
-            x = self.dynamics.step_scalar(
-                self._X[:, 0].tolist(), cmd[:, 0].tolist(),
-                None if d is None else d[:, 0].tolist(), self._coeffs,
-            )  # fmt: skip
+            try:
+                x = self.dynamics.step_scalar(
+                    self._X[:, 0].tolist(), cmd[:, 0].tolist(),
+                    None if d is None else d[:, 0].tolist(), self._coeffs,
+                )  # fmt: skip
+            except (ValueError, OverflowError):  # math.sin(inf): redo it as the N > 1 path does
+                with np.errstate(invalid="ignore", over="ignore"):
+                    x = self.dynamics.step_soa(self._X, cmd, d, self._coeffs)[:, 0].tolist()
             self._X[:, 0] = x
+            finite = math.isfinite(sum(x))  # Python floats: inf - inf is nan, no warning
         else:
-            self._X = self.dynamics.step_soa(self._X, cmd, d, self._coeffs)
+            # A non-finite state is reported as termination reason "nonfinite", not as warnings.
+            with np.errstate(invalid="ignore", over="ignore"):
+                self._X = self.dynamics.step_soa(self._X, cmd, d, self._coeffs)
+                finite = math.isfinite(self._X.sum())
         self._steps += 1
         X = self._X
         nonfinite = None
-        if not math.isfinite(X.sum()):
+        if not finite:
             nonfinite = ~np.isfinite(X).all(axis=0)
             X[:, nonfinite] = np.nan_to_num(X[:, nonfinite], nan=0.0, posinf=0.0, neginf=0.0)
 
