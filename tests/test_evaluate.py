@@ -89,6 +89,18 @@ def test_ppo_agent_normalizes_with_saved_stats(run_dir):
     assert resolve_run(run_dir / "best").config == run_dir / "config.yaml"
 
 
+def test_resolve_run_missing_files(run_dir, tmp_path):
+    only_final = tmp_path / "final_only"
+    only_final.mkdir()
+    shutil.copy(run_dir / "model.zip", only_final / "model.zip")
+    files = resolve_run(only_final)
+    assert files.vecnormalize is None and files.config is None
+    with pytest.raises(FileNotFoundError, match="best"):
+        resolve_run(only_final, best=True)
+    with pytest.raises(FileNotFoundError, match=r"model\.zip"):
+        resolve_run(tmp_path)
+
+
 def test_ppo_agent_rejects_other_observation_layout(run_dir):
     agent = PPOAgent.from_run(run_dir)
     with pytest.raises(ValueError, match="observes shape"):
@@ -106,6 +118,7 @@ def test_ppo_agent_rejects_other_observation_layout(run_dir):
         PPOAgent(Stub(), None, b.cfg, "x").check(a)
     with pytest.raises(FileNotFoundError, match="does not exist"):
         PPOAgent.from_run(run_dir / "nope")
+    assert resolve_run(run_dir / "best" / "best_model.zip").best
 
 
 def test_lqr_agent_uses_true_state_and_env_params():

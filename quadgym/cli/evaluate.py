@@ -564,6 +564,13 @@ def run(args, argv: Sequence[str]) -> int:
     atomic_write_text(out / "metrics.json", json.dumps(_jsonable(doc), indent=2) + "\n")
     write_csv(out / "metrics.csv", rows)
     print(format_table(rows, sweep.param if sweep is not None else None))
+    crashes = [r for r in rows if r["crash_rate"] > 0]
+    if crashes:
+        print("\nepisode end reasons:")
+        for r in crashes:
+            where = f" ({sweep.param}={r['sweep_value']})" if sweep is not None else ""
+            ends = ", ".join(f"{k} {v}" for k, v in r["reasons"].items() if v)
+            print(f"  {r['agent']}{where}: {ends}")
     print(
         f"\nwrote {out / 'metrics.json'}, {out / 'metrics.csv'} and {len(written)} more files "
         f"in {out}"

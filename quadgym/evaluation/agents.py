@@ -154,7 +154,9 @@ def resolve_run(path: str | Path, best: bool = False) -> RunFiles:
         model, model_dir = p, p.parent
         is_best = model_dir.name == "best"
     else:
-        if best and (p / "best").is_dir():
+        if best and p.name != "best":
+            if not (p / "best").is_dir():
+                raise FileNotFoundError(f"no best/ directory in run directory {str(path)!r}")
             p = p / "best"
         is_best = p.name == "best"
         names = ("best_model.zip", "model.zip") if is_best else ("model.zip",)
