@@ -1,0 +1,224 @@
+"""quadgym-train: config checks, the run-directory contract, resume, interrupt (tiny runs)."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+from pathlib import Path
+
+import gymnasium as gym
+import pytest
+import yaml
+
+import quadgym  # noqa: F401  (registers the env ids)
+from quadgym.__main__ import main as module_main
+from quadgym.cli.train import main
+from quadgym.config import ConfigError
+from quadgym.envs.sb3 import SB3VecEnv
+from quadgym.tasks.config import TaskConfig
+from quadgym.training import (
+    build_train_config,
+    latest_model,
+    load_train_config,
+    resume_config,
+    saved_num_timesteps,
+    train,
+)
+
+TINY = [
+    "--set",
+    "train.num_envs=8",
+    "--set",
+    "ppo.n_steps=16",
+    "--set",
+    "ppo.batch_size=64",
+    "--set",
+    "ppo.n_epochs=1",
+    "--set",
+    "train.eval_freq=128",
+    "--set",
+    "train.eval_episodes=4",
+    "--set",
+    "train.checkpoint_freq=128",
+    "--set",
+    "env.episode_s=1.0",
+    "--set",
+    "ppo.policy_kwargs.net_arch=[16]",
+    "--total-timesteps",
+    "256",
+    "--no-progress",
+]
+CONTRACT = [
+    "config.yaml",
+    "model.zip",
+    "vecnormalize.pkl",
+    "checkpoints",
+    "tb",
+    "best/best_model.zip",
+    "best/vecnormalize.pkl",
+    "summary.json",
+]
+
+
+@pytest.fixture(scope="module")
+def first_run(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("runs")
+    assert main([*TINY, "--set", f"train.run_root={root}", "--seed", "3"]) == 0
+    (run,) = list(root.iterdir())
+    return run
+
+
+def test_run_dir_holds_the_contract_files(first_run):
+    assert re.fullmatch(r"hover__ppo__3__\d{8}-\d{6}", first_run.name)
+    for name in CONTRACT:
+        assert (first_run / name).exists(), name
+    ckpts = sorted(p.name for p in (first_run / "checkpoints").iterdir())
+    assert "rl_model_128_steps.zip" in ckpts and "rl_model_vecnormalize_128_steps.pkl" in ckpts
+    assert list((first_run / "tb").iterdir()), "no TensorBoard logs"
+    assert not list(first_run.rglob("*.tmp")), "temp files left behind"
+
+
+def test_saved_model_and_stats_load(first_run):
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    model = PPO.load(first_run / "model.zip", device="cpu")
+    assert model.num_timesteps == 256
+    for vn_path in (first_run / "vecnormalize.pkl", first_run / "best" / "vecnormalize.pkl"):
+        vn = VecNormalize.load(str(vn_path), SB3VecEnv(num_envs=2, task="hover"))
+        assert vn.obs_rms.mean.shape == model.observation_space.shape
+        obs = vn.reset()
+        action, _ = model.predict(obs, deterministic=True)
+        assert action.shape == (2, 4)
+    PPO.load(first_run / "best" / "best_model.zip", device="cpu")
+
+
+def test_summary_and_config_are_complete(first_run):
+    s = json.loads((first_run / "summary.json").read_text())
+    assert s["timesteps"] == 256 and s["interrupted"] is False
+    assert s["wall_time_s"] > 0 and s["steps_per_s"] > 0
+    fe = s["final_eval"]
+    assert fe["episodes"] == 4
+    for key in ("success_rate", "mean_final_distance_m", "mean_reward"):
+        assert isinstance(fe[key], float)
+    assert [e["timesteps"] for e in s["evaluations"]] == [128, 256]
+
+    data = yaml.safe_load((first_run / "config.yaml").read_text())
+    assert set(data) == {"env", "ppo", "train"}
+    assert set(data["env"]) == set(TaskConfig.__dataclass_fields__)  # fully expanded
+    assert data["ppo"]["n_steps"] == 16 and data["train"]["seed"] == 3
+    assert data["env"]["episode_s"] == 1.0
+    assert build_train_config(data) == load_train_config(first_run / "config.yaml")
+
+
+def test_resume_continues_the_step_count(first_run, tmp_path):
+    run = tmp_path / "run"
+    shutil.copytree(first_run, run)
+    assert main(["--resume", str(run), "--total-timesteps", "512", "--no-progress"]) == 0
+    s = json.loads((run / "summary.json").read_text())
+    assert s["resumed_from_timesteps"] == 256
+    assert s["timesteps"] == 512 == saved_num_timesteps(run / "model.zip")
+    assert [e["timesteps"] for e in s["evaluations"]] == [128, 256, 384, 512]
+    assert (run / "checkpoints" / "rl_model_512_steps.zip").is_file()
+    assert len(list((run / "tb").iterdir())) == 1  # same TensorBoard run continued
+
+
+def test_latest_model_prefers_the_newest(first_run, tmp_path):
+    run = tmp_path / "run"
+    shutil.copytree(first_run, run)
+    zp, vn, steps = latest_model(run)
+    assert (zp.name, vn.name, steps) == ("model.zip", "vecnormalize.pkl", 256)
+    (run / "model.zip").unlink()  # e.g. killed before the final save
+    zp, vn, steps = latest_model(run)
+    assert (zp.name, vn.name, steps) == (
+        "rl_model_256_steps.zip",
+        "rl_model_vecnormalize_256_steps.pkl",
+        256,
+    )
+
+
+def test_resume_refuses_env_and_ppo_changes(first_run):
+    with pytest.raises(ConfigError, match=r"ppo\.n_steps"):
+        resume_config(first_run, {"ppo": {"n_steps": 32}})
+    cfg = resume_config(first_run, {"train": {"total_timesteps": 1000}})
+    assert cfg.train.total_timesteps == 1000 and cfg.ppo.n_steps == 16
+
+
+@pytest.mark.parametrize(
+    ("args", "key"),
+    [
+        (["--set", "ppo.n_stepz=3"], "ppo.n_stepz"),
+        (["--set", "bogus.x=1"], "bogus"),
+        (["--set", "ppo.batch_size=7"], "ppo.batch_size"),
+        (["--set", "ppo.learning_rate=-1"], "ppo.learning_rate"),
+        (
+            ["--set", "ppo.policy_kwargs.activation_fn=sigmoidish"],
+            "ppo.policy_kwargs.activation_fn",
+        ),
+        (["--set", "env.reward.alive=-1"], "env.reward.alive"),
+        (["--set", "env.rewardz.alive=1"], "env.rewardz"),
+        (["--set", "train.num_envs=0"], "train.num_envs"),
+        (["--set", "train.eval_episodes=many"], "train.eval_episodes"),
+    ],
+)
+def test_bad_config_fails_before_any_run_dir(args, key, tmp_path, capsys):
+    root = tmp_path / "runs"
+    assert main([*args, "--set", f"train.run_root={root}", "--no-progress"]) == 2
+    assert key in capsys.readouterr().err
+    assert not root.exists()
+
+
+def test_unknown_top_level_key_in_a_config_file(tmp_path):
+    path = tmp_path / "cfg.yaml"
+    path.write_text("env: {task: hover}\nppo: {n_steps: 64}\nalgo: ppo\n")
+    with pytest.raises(ConfigError, match="'algo'"):
+        load_train_config(path)
+    assert main(["--config", str(path), "--set", f"train.run_root={tmp_path}/r"]) == 2
+
+
+@pytest.mark.parametrize("name", ["hover_ppo", "waypoint_ppo"])
+def test_packaged_configs_are_valid(name):
+    cfg = load_train_config(name)
+    assert cfg.env.task == name.split("_")[0]
+    assert cfg.env.termination.success_radius_m == 0.1
+    cfg = load_train_config(name, ["ppo.n_steps=64"])
+    assert cfg.ppo.n_steps == 64
+
+
+def test_keyboard_interrupt_saves_a_resumable_run(tmp_path):
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class CtrlC(BaseCallback):
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= 160:
+                raise KeyboardInterrupt
+            return True
+
+    sets = [a for a in TINY if "=" in a and not a.startswith("--")]
+    cfg = load_train_config("hover_ppo", [*sets, "train.total_timesteps=256"])
+    run = tmp_path / "run"
+    res = train(cfg, run_dir=run, progress_bar=False, log=None, extra_callbacks=[CtrlC()])
+    s = json.loads((run / "summary.json").read_text())
+    assert s["interrupted"] is True and res.summary == s
+    assert s["timesteps"] == 160 == saved_num_timesteps(run / "model.zip")
+    assert (run / "vecnormalize.pkl").is_file()
+    assert main(["--resume", str(run), "--no-progress"]) == 0
+    s = json.loads((run / "summary.json").read_text())
+    assert s["interrupted"] is False and s["timesteps"] >= 256
+
+
+def test_python_m_quadgym_dispatches(capsys):
+    assert module_main(["train", "--set", "ppo.n_stepz=3"]) == 2
+    assert "ppo.n_stepz" in capsys.readouterr().err
+    assert module_main(["fly"]) == 2
+
+
+def test_registered_env_trains_with_plain_ppo():
+    from stable_baselines3 import PPO
+
+    env = gym.make("quadgym/Hover-v0")
+    model = PPO("MlpPolicy", env, n_steps=64, batch_size=32, n_epochs=1, device="cpu")
+    model.learn(64)
+    assert model.num_timesteps == 64
+    env.close()
