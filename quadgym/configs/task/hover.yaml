@@ -10,15 +10,18 @@ target_position_m: [0.0, 0.0, -2.0]
 action_mode: rotor
 init: {position_m: 1.0, attitude_rad: 0.3, yaw_rad: 0.3, velocity_m_s: 0.5, body_rate_rad_s: 0.5}
 reward:
+  # Positive while flying (alive > position * |e| inside the 1.73 m start box), so crashing never
+  # pays; the old alive 1.0 / position 1.0 made every step at |e| >= 1 m negative and PPO learned
+  # to crash within 0.3 s (0 % success). precision: 1.0 * exp(-|e| / 5 cm) pulls to the centre.
   alive: 1.0
-  position: 1.0
-  precision: 0.5
+  position: 0.5
+  precision: 1.0
   precision_scale_m: 0.05
   velocity: 0.1
-  attitude: 0.2
+  attitude: 0.1
   yaw: 0.1
   body_rate: 0.05
-  action: 0.02
+  action: 0.01
   action_rate: 0.05
   crash: 10.0
   waypoint: 0.0
