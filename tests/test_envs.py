@@ -564,3 +564,24 @@ def test_rgb_array_render_changes_with_state():
     assert moved.shape == frame.shape and (moved != frame).any()
     env.close()
     assert QuadEnv().render() is None
+
+
+def test_plant_differs_from_interface_vehicle():
+    """``plant=`` changes the simulated physics only; the action/observation scale stays nominal."""
+    nominal = QuadEnv().vector_env.params
+    heavy = nominal.replace(mass_kg=1.3 * nominal.mass_kg)
+    zero_init = {"position_m": 0.0, "attitude_rad": 0.0, "yaw_rad": 0.0, "velocity_m_s": 0.0,
+                 "body_rate_rad_s": 0.0}  # fmt: skip
+    envs = {name: QuadVectorEnv(2, plant=plant, init=zero_init, randomization={"mass": 0.1})
+            for name, plant in (("nominal", None), ("heavy", heavy))}  # fmt: skip
+    obs = {}
+    for name, env in envs.items():
+        env.reset(seed=3)
+        for _ in range(25):
+            obs[name] = env.step(np.zeros((2, 4), np.float32))[0]
+    assert envs["heavy"].params == nominal  # the interface is the nominal vehicle
+    # Same seed, same action 0 = nominal hover command: the heavier plant sinks faster (z down).
+    assert np.all(obs["heavy"][:, 5] > obs["nominal"][:, 5] + 0.5)
+    # Randomization draws around the plant, not around the nominal vehicle.
+    masses = 1.0 / np.asarray(envs["heavy"]._coeffs.inv_m)
+    assert np.all(np.abs(masses / heavy.mass_kg - 1.0) <= 0.1 + 1e-12)

@@ -296,23 +296,6 @@ def _point_setup(args, base, set_task, set_vehicle, sweep, value, notes: list[st
             plant = apply_vehicle_changes(nominal, vehicle)
         except (ConfigError, ValueError, TypeError) as exc:
             raise UsageError(arg, str(exc)) from exc
-        if cfg.randomization.enabled:
-            explicit = "randomization" in set_task or (
-                sweep is not None and sweep.key.startswith("randomization.")
-            )
-            if explicit:
-                raise UsageError(
-                    arg,
-                    "a vehicle change cannot be combined with randomization.* (the "
-                    "randomization redraws the plant at every reset)",
-                )
-            zeros = {k: 0.0 for k in to_dict(cfg.randomization)}
-            cfg = load_task_config(config=cfg, randomization=zeros)
-            _note(
-                notes,
-                f"{arg}: vehicle change: randomization.* set to 0 (it would redraw "
-                "the plant at every reset)",
-            )
     return cfg, nominal, plant
 
 

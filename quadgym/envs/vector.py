@@ -67,7 +67,10 @@ class QuadVectorEnv(gym.vector.VectorEnv):
         autoreset_mode: ``"next_step"`` (Gymnasium's default), ``"same_step"`` (final
             observation in ``info["final_obs"]``) or ``"disabled"`` (reset with
             ``options={"reset_mask": mask}``).
-        vehicle: a QuadrotorParams to use instead of the config's vehicle file.
+        vehicle: a QuadrotorParams to use instead of the config's vehicle file; it defines the
+            action/observation interface (hover command, scales) and, by default, the physics.
+        plant: the vehicle actually simulated, if it differs from ``vehicle`` (robustness
+            studies: the agent keeps the nominal interface); randomization draws around it.
         **overrides: TaskConfig fields (sub-sections as dicts), e.g. ``wind={"enabled": True}``.
     """
 
@@ -82,6 +85,7 @@ class QuadVectorEnv(gym.vector.VectorEnv):
         render_mode: str | None = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         vehicle: QuadrotorParams | None = None,
+        plant: QuadrotorParams | None = None,
         **overrides,
     ) -> None:
         if not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
@@ -105,8 +109,9 @@ class QuadVectorEnv(gym.vector.VectorEnv):
         self.autoreset_mode = mode
         self.metadata = {**self.metadata, "autoreset_mode": mode,
                          "render_fps": int(round(self.cfg.control_hz))}  # fmt: skip
+        self.plant = plant if plant is not None else self.params
         self.dynamics = QuadrotorDynamics(
-            self.params, self.cfg.dt, self.cfg.physics_substeps, self.cfg.integrator
+            self.plant, self.cfg.dt, self.cfg.physics_substeps, self.cfg.integrator
         )
         self.dt = self.cfg.dt
         self.max_steps = self.cfg.max_steps
@@ -285,7 +290,7 @@ class QuadVectorEnv(gym.vector.VectorEnv):
 
     def _randomize(self, idx: np.ndarray, rng: np.random.Generator) -> None:
         """Draw per-env mass, inertia, K_f, K_M, tau_m around nominal (TaskConfig.randomization)."""
-        r, p, n = self.cfg.randomization, self.params, self.num_envs
+        r, p, n = self.cfg.randomization, self.plant, self.num_envs
         groups = {
             "mass": ("mass_kg",),
             "inertia": ("ixx_kg_m2", "iyy_kg_m2", "izz_kg_m2"),

@@ -5,14 +5,13 @@
 
 from quadgym.evaluation.agents import Agent, LQRAgent, PPOAgent, make_lqr_agents, resolve_run
 from quadgym.evaluation.metrics import episode_metrics, evaluate_trajectories, summarize
-from quadgym.evaluation.rollout import Trajectories, apply_plant, compare, make_env, rollout
+from quadgym.evaluation.rollout import Trajectories, compare, make_env, rollout
 
 __all__ = [
     "Agent",
     "LQRAgent",
     "PPOAgent",
     "Trajectories",
-    "apply_plant",
     "compare",
     "episode_metrics",
     "evaluate_trajectories",

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from quadgym.dynamics import QuadrotorDynamics, QuadrotorParams
+from quadgym.dynamics import QuadrotorParams
 from quadgym.dynamics import state as S
 from quadgym.envs.vector import QuadVectorEnv
 from quadgym.evaluation.agents import Agent
@@ -93,20 +93,6 @@ class Trajectories:
         return out
 
 
-def apply_plant(env: QuadVectorEnv, plant: QuadrotorParams) -> None:
-    """Simulate ``plant`` in ``env`` while keeping the env's nominal interface (module doc)."""
-    if not hasattr(env, "_coeffs") or not hasattr(env, "dynamics"):
-        raise RuntimeError("QuadVectorEnv internals changed: cannot substitute the plant")
-    if env.cfg.randomization.enabled:
-        raise ValueError(
-            "a changed plant (vehicle sweep/override) cannot be combined with "
-            "randomization.* (the randomization redraws the plant at reset)"
-        )
-    dyn = QuadrotorDynamics(plant, env.dt, env.cfg.physics_substeps, env.cfg.integrator)
-    env.dynamics = dyn
-    env._coeffs = dyn.coefficients
-
-
 def make_env(
     config: TaskConfig,
     episodes: int,
@@ -114,12 +100,9 @@ def make_env(
     vehicle: QuadrotorParams | None = None,
 ) -> QuadVectorEnv:
     """The evaluation env: ``episodes`` envs, autoreset disabled, optional plant change."""
-    env = QuadVectorEnv(
-        num_envs=episodes, config=config, autoreset_mode="disabled", vehicle=vehicle
+    return QuadVectorEnv(
+        num_envs=episodes, config=config, autoreset_mode="disabled", vehicle=vehicle, plant=plant
     )
-    if plant is not None:
-        apply_plant(env, plant)
-    return env
 
 
 def rollout(
