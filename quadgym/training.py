@@ -21,9 +21,17 @@ Run directory (``runs/<task>__ppo__<seed>__<YYYYmmdd-HHMMSS>``; a contract with
     tb/                  TensorBoard logs (PPO_1/)
     best/best_model.zip  the model with the best periodic-evaluation mean reward
     best/vecnormalize.pkl   ... and its normalization
-    evaluations.npz      SB3 EvalCallback history (timesteps, results, ep_lengths, successes)
-    summary.json         timesteps, wall_time_s, steps_per_s, interrupted, final_eval{...},
-                         evaluations[...] (see :func:`train`)
+    summary.json         see below
+
+``summary.json``: ``timesteps`` (trained so far), ``total_timesteps`` (the target),
+``wall_time_s`` (all segments: set-up, training, periodic evaluation), ``steps_per_s`` (last
+segment), ``eval_time_s``, ``interrupted``, ``resumed_from_timesteps`` (null on a fresh run),
+``final_eval`` (the final model, deterministic, ``train.eval_episodes`` episodes on the eval
+seed: ``episodes``, ``success_rate``, ``mean_final_distance_m``, ``median_final_distance_m``,
+``mean_reward``, ``std_reward``, ``mean_length``), ``best_mean_reward`` and ``evaluations``
+(one row per periodic evaluation: ``timesteps``, ``wall_time_s``, ``success_rate``,
+``mean_reward``, ``mean_final_distance_m``, ``median_final_distance_m``), plus ``task``,
+``algo``, ``seed``.
 
 Every file is written atomically (temp file in the same directory, then ``os.replace``).
 """
@@ -646,6 +654,7 @@ def train(
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecNormalize
 
+    t0 = time.perf_counter()  # wall time counts env/model set-up, training and evaluation
     t = cfg.train
     torch.set_num_threads(t.torch_threads)
     progress = t.progress_bar if progress_bar is None else progress_bar
@@ -659,6 +668,8 @@ def train(
             raise ValueError("resume needs the run directory")
         run_dir = new_run_dir(cfg)
     run_dir = Path(run_dir)
+    if not resume and (run_dir / "config.yaml").exists():
+        raise FileExistsError(f"{run_dir} already holds a run; continue it with --resume")
     run_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_text(run_dir / "config.yaml", dump_yaml(cfg))
 
@@ -697,7 +708,6 @@ def train(
 
     eval_env = make_vec_env(cfg, t.eval_episodes, t.resolved_eval_seed, training=False)
     Ckpt, SaveBest, QuadEval = _callbacks()
-    t0 = time.perf_counter()
     callbacks: list[Any] = []
     eval_cb = None
     if t.eval_freq > 0:
@@ -706,7 +716,7 @@ def train(
             callback_on_new_best=SaveBest(run_dir / "best"),
             n_eval_episodes=t.eval_episodes,
             eval_freq=max(1, t.eval_freq // t.num_envs),
-            log_path=str(run_dir),
+            log_path=None,  # the history goes to summary.json (written atomically)
             best_model_save_path=None,
             deterministic=True,
             verbose=0,
@@ -714,6 +724,9 @@ def train(
             t0=t0,
             printer=lambda row: log(_format_eval(row)),
         )
+        best = prev_summary.get("best_mean_reward")
+        if isinstance(best, (int, float)):
+            eval_cb.best_mean_reward = float(best)  # a resumed run keeps its best model
         callbacks.append(eval_cb)
     if t.checkpoint_freq > 0:
         callbacks.append(
@@ -770,7 +783,11 @@ def train(
             "total_timesteps": int(t.total_timesteps),
             "wall_time_s": round(prev_wall + wall, 3),
             "steps_per_s": round(seg_steps / wall, 1) if wall > 0 else None,
-            "eval_time_s": round(eval_cb.eval_time_s, 3) if eval_cb is not None else 0.0,
+            "eval_time_s": round(
+                float(prev_summary.get("eval_time_s", 0.0))
+                + (eval_cb.eval_time_s if eval_cb is not None else 0.0),
+                3,
+            ),
             "interrupted": interrupted,
             "resumed_from_timesteps": int(start_steps) if resume else None,
             "final_eval": final,

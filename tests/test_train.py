@@ -222,3 +222,8 @@ def test_registered_env_trains_with_plain_ppo():
     model.learn(64)
     assert model.num_timesteps == 64
     env.close()
+
+
+def test_run_dir_of_an_existing_run_is_refused(first_run, capsys):
+    assert main([*TINY, "--run-dir", str(first_run)]) == 2
+    assert "--resume" in capsys.readouterr().err

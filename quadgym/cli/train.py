@@ -98,7 +98,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             progress_bar=False if args.no_progress or args.quiet else None,
             log=log,
         )
-    except FileNotFoundError as exc:
+    except (FileNotFoundError, FileExistsError) as exc:
         print(f"quadgym-train: {exc}", file=sys.stderr)
         return 2
     return 130 if result.summary["interrupted"] else 0
