@@ -12,11 +12,13 @@ init: {position_m: 1.0, attitude_rad: 0.3, yaw_rad: 0.3, velocity_m_s: 0.5, body
 reward:
   # Positive while flying (alive > position * |e| inside the 1.73 m start box), so crashing never
   # pays; the old alive 1.0 / position 1.0 made every step at |e| >= 1 m negative and PPO learned
-  # to crash within 0.3 s (0 % success). precision: 1.0 * exp(-|e| / 5 cm) pulls to the centre.
+  # to crash within 0.3 s (0 % success). precision: 2.0 * exp(-|e| / 10 cm) is a strong pull over
+  # the last 30 cm (a 10 cm offset loses 1.3 of ~3 per step), which keeps the learned hover point
+  # from drifting off the target (benchmarks/bench_train_hover.py).
   alive: 1.0
   position: 0.5
-  precision: 1.0
-  precision_scale_m: 0.05
+  precision: 2.0
+  precision_scale_m: 0.1
   velocity: 0.1
   attitude: 0.1
   yaw: 0.1
