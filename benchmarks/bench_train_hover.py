@@ -1,16 +1,17 @@
 """Learnability of quadgym/Hover-v0: PPO from scratch with the default train config.
 
-Trains ``configs/hover_ppo.yaml`` (or ``--config``) for a wall-time budget and evaluates every
-``--eval-every`` steps on ``--episodes`` episodes (vectorized, deterministic policy, a seed of
-its own). Success = final position error < 0.1 m at the time limit (``info["is_success"]``),
-starts within +/-1 m, +/-0.3 rad. Prints the learning curve (wall time, steps, success rate,
-median final error) and the wall time and steps to reach ``--target`` success.
+Trains ``configs/hover_ppo.yaml`` (or ``--config``; its ``train.total_timesteps``, stopped
+early after ``--budget-s``) and evaluates every ``--eval-every`` steps on ``--episodes``
+episodes (vectorized, deterministic policy, an evaluation seed of its own). Success = final
+position error < 0.1 m at the 10 s time limit (``info["is_success"]``), starts within +/-1 m,
++/-0.3 rad. Prints the learning curve (wall time, steps, success rate, median final error) and
+the wall time and steps to the target. Wall time counts set-up, training and the periodic
+evaluations.
 
-Target on a 2-core CPU: >= 95 % success within 120 s of wall time (evaluation included),
-median final error <= 2 cm.
+Target on a 2-core CPU: >= 95 % success with a median final error <= 2 cm within 120 s.
 
-    python benchmarks/bench_train_hover.py                 # default config, 150 s budget
-    python benchmarks/bench_train_hover.py --set ppo.n_epochs=3 --budget-s 120
+    python benchmarks/bench_train_hover.py
+    python benchmarks/bench_train_hover.py --set ppo.n_epochs=3 --seed 1
 """
 
 from __future__ import annotations
@@ -154,8 +155,8 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--config", default="hover_ppo")
     p.add_argument("--set", dest="overrides", action="append", default=[])
-    p.add_argument("--budget-s", type=float, default=150.0)
-    p.add_argument("--eval-every", type=int, default=200_000)
+    p.add_argument("--budget-s", type=float, default=300.0, help="stop training after this")
+    p.add_argument("--eval-every", type=int, default=250_000)
     p.add_argument("--episodes", type=int, default=200)
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--json", default=None, help="also write the result here")
