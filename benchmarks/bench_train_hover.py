@@ -121,7 +121,7 @@ def report(out: dict, success: float, time_s: float, median_m: float | None) -> 
     print(
         f"final ({fe['episodes']} episodes): success {100 * fe['success_rate']:.1f}%, "
         f"median final error {100 * fe['median_final_distance_m']:.2f} cm, "
-        f"mean reward {fe['mean_reward']:.1f}"
+        f"mean reward {fe['mean_reward']:.1f}, mean length {fe['mean_length']:.0f} steps"
     )
     hit = first_reaching(out["curve"], success)
     if hit is None:

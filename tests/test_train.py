@@ -212,6 +212,13 @@ def test_python_m_quadgym_dispatches(capsys):
     assert module_main(["train", "--set", "ppo.n_stepz=3"]) == 2
     assert "ppo.n_stepz" in capsys.readouterr().err
     assert module_main(["fly"]) == 2
+    pytest.importorskip("quadgym.cli.evaluate")
+    try:
+        code = module_main(["evaluate", "--help"])
+    except SystemExit as exc:  # argparse's --help, if quadgym-evaluate lets it through
+        code = exc.code
+    assert code == 0
+    assert "quadgym-evaluate" in capsys.readouterr().out
 
 
 def test_registered_env_trains_with_plain_ppo():

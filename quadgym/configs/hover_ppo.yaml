@@ -33,5 +33,5 @@ train:
   eval_freq: 250000
   eval_episodes: 100
   checkpoint_freq: 1000000
-  torch_threads: 1            # 2 threads were no faster (the env steps on one core anyway)
+  torch_threads: 1            # 2: only ~5% faster on an idle 2-core machine, slower when busy
   run_root: runs
