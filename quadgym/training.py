@@ -19,7 +19,8 @@ Run directory (``runs/<task>__ppo__<seed>__<YYYYmmdd-HHMMSS>``; a contract with
     vecnormalize.pkl     its observation/reward normalization, ``VecNormalize.load``-able
     checkpoints/         rl_model_<steps>_steps.zip + rl_model_vecnormalize_<steps>_steps.pkl
     tb/                  TensorBoard logs (PPO_1/)
-    best/best_model.zip  the model with the best periodic-evaluation mean reward
+    best/best_model.zip  the best model of the periodic evaluations (success rate, then
+                         mean reward)
     best/vecnormalize.pkl   ... and its normalization
     summary.json         see below
 
@@ -28,7 +29,8 @@ Run directory (``runs/<task>__ppo__<seed>__<YYYYmmdd-HHMMSS>``; a contract with
 segment), ``eval_time_s``, ``interrupted``, ``resumed_from_timesteps`` (null on a fresh run),
 ``final_eval`` (the final model, deterministic, ``train.eval_episodes`` episodes on the eval
 seed: ``episodes``, ``success_rate``, ``mean_final_distance_m``, ``median_final_distance_m``,
-``mean_reward``, ``std_reward``, ``mean_length``), ``best_mean_reward`` and ``evaluations``
+``mean_reward``, ``std_reward``, ``mean_length``), ``best`` (the evaluation row of
+``best/best_model.zip``) and ``evaluations``
 (one row per periodic evaluation: ``timesteps``, ``wall_time_s``, ``success_rate``,
 ``mean_reward``, ``mean_final_distance_m``, ``median_final_distance_m``), plus ``task``,
 ``algo``, ``seed``.
@@ -551,15 +553,30 @@ def _callbacks():
 
         ``history`` rows: timesteps, wall_time_s (since training start, evaluation included),
         success_rate, mean_reward, mean/median_final_distance_m.
+
+        "Best" is the highest success rate, ties broken by mean reward (SB3 ranks by mean
+        reward alone; in the waypoint task a policy that hovers near the waypoints without
+        finishing collects more reward per episode than one that finishes, since finishing
+        ends the episode). ``callback_on_new_best`` runs on every new best.
         """
 
-        def __init__(self, *args, t0: float, printer=None, **kwargs) -> None:
-            super().__init__(*args, **kwargs)
+        def __init__(
+            self, *args, t0: float, printer=None, callback_on_new_best=None, **kwargs
+        ) -> None:
+            super().__init__(*args, callback_on_new_best=None, **kwargs)
+            self.save_best = callback_on_new_best
+            self.best_score: tuple[float, float] = (-math.inf, -math.inf)
+            self.best: dict[str, Any] | None = None
             self.t0 = t0
             self.history: list[dict[str, Any]] = []
             self.eval_time_s = 0.0
             self._final: list[float] = []
             self._printer = printer
+
+        def _init_callback(self) -> None:
+            super()._init_callback()
+            if self.save_best is not None:
+                self.save_best.init_callback(self.model)
 
         def _log_success_callback(self, locals_, globals_) -> None:
             super()._log_success_callback(locals_, globals_)
@@ -592,6 +609,11 @@ def _callbacks():
                 "median_final_distance_m": float(np.median(self._final)) if self._final else None,
             }
             self.history.append(row)
+            score = (row["success_rate"] or 0.0, row["mean_reward"])
+            if score > self.best_score:
+                self.best_score, self.best = score, row
+                if self.save_best is not None:
+                    cont = self.save_best.on_step() and cont
             if self._printer is not None:
                 self._printer(row)
             return cont
@@ -724,9 +746,10 @@ def train(
             t0=t0,
             printer=lambda row: log(_format_eval(row)),
         )
-        best = prev_summary.get("best_mean_reward")
-        if isinstance(best, (int, float)):
-            eval_cb.best_mean_reward = float(best)  # a resumed run keeps its best model
+        best = prev_summary.get("best")
+        if isinstance(best, Mapping):  # a resumed run keeps its best model
+            eval_cb.best = dict(best)
+            eval_cb.best_score = (best.get("success_rate") or 0.0, best["mean_reward"])
         callbacks.append(eval_cb)
     if t.checkpoint_freq > 0:
         callbacks.append(
@@ -791,11 +814,7 @@ def train(
             "interrupted": interrupted,
             "resumed_from_timesteps": int(start_steps) if resume else None,
             "final_eval": final,
-            "best_mean_reward": (
-                float(eval_cb.best_mean_reward)
-                if eval_cb is not None and math.isfinite(eval_cb.best_mean_reward)
-                else prev_summary.get("best_mean_reward")
-            ),
+            "best": _best_row(eval_cb, prev_summary, prev_wall),
             "evaluations": history,
         }
         write_json(run_dir / "summary.json", summary)
@@ -808,6 +827,15 @@ def train(
         f"{100 * final['median_final_distance_m']:.1f} cm -> {run_dir}"
     )
     return TrainResult(run_dir, summary, model, history)
+
+
+def _best_row(eval_cb, prev_summary: Mapping[str, Any], prev_wall: float):
+    """The summary's ``best`` row (wall time counted over all segments)."""
+    if eval_cb is None or eval_cb.best is None:
+        return prev_summary.get("best")
+    if any(row is eval_cb.best for row in eval_cb.history):  # found in this segment
+        return {**eval_cb.best, "wall_time_s": round(prev_wall + eval_cb.best["wall_time_s"], 3)}
+    return eval_cb.best
 
 
 def resume_config(run_dir: str | os.PathLike, overrides: Mapping[str, Any]) -> TrainConfig:

@@ -103,6 +103,8 @@ def test_summary_and_config_are_complete(first_run):
     for key in ("success_rate", "mean_final_distance_m", "mean_reward"):
         assert isinstance(fe[key], float)
     assert [e["timesteps"] for e in s["evaluations"]] == [128, 256]
+    assert s["best"] in s["evaluations"]
+    assert saved_num_timesteps(first_run / "best" / "best_model.zip") == s["best"]["timesteps"]
 
     data = yaml.safe_load((first_run / "config.yaml").read_text())
     assert set(data) == {"env", "ppo", "train"}
@@ -120,6 +122,11 @@ def test_resume_continues_the_step_count(first_run, tmp_path):
     assert s["resumed_from_timesteps"] == 256
     assert s["timesteps"] == 512 == saved_num_timesteps(run / "model.zip")
     assert [e["timesteps"] for e in s["evaluations"]] == [128, 256, 384, 512]
+    assert s["best"] in s["evaluations"]
+    assert saved_num_timesteps(run / "best" / "best_model.zip") == s["best"]["timesteps"]
+    assert (
+        s["wall_time_s"] >= s["evaluations"][-1]["wall_time_s"] > s["evaluations"][1]["wall_time_s"]
+    )
     assert (run / "checkpoints" / "rl_model_512_steps.zip").is_file()
     assert len(list((run / "tb").iterdir())) == 1  # same TensorBoard run continued
 
