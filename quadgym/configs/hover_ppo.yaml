@@ -1,7 +1,7 @@
 # PPO on quadgym/Hover-v0 (the quadgym-train default): >= 95 % success with a median final error
-# below 2 cm in ~30-45 s on a 2-core CPU, ~0.5 cm after the full 4M steps (~100 s);
-# benchmarks/bench_train_hover.py measures it. Sections: env (TaskConfig fields merged onto
-# configs/task/<env.task>.yaml, the reward lives there), ppo (SB3 PPO keyword arguments),
+# <= 2 cm after 25-45 s on a 2-core CPU (seeds 0-2), ~0.5 cm at the end of the 4M steps
+# (~100 s); benchmarks/bench_train_hover.py measures it. Sections: env (TaskConfig fields merged
+# onto configs/task/<env.task>.yaml, the reward lives there), ppo (SB3 PPO keyword arguments),
 # train (quadgym.training.TrainSettings).
 env:
   task: hover
