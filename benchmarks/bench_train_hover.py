@@ -151,12 +151,15 @@ def report(out: dict, success: float, time_s: float, median_m: float | None) -> 
     return ok
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--config", default="hover_ppo")
+def main(argv=None, config: str = "hover_ppo", eval_every: int = 250_000,
+         targets: tuple = (TARGET_SUCCESS, TARGET_TIME_S, TARGET_MEDIAN_M),
+         description: str | None = None) -> int:  # fmt: skip
+    """Command line of both learnability benchmarks (defaults: hover and its targets)."""
+    p = argparse.ArgumentParser(description=description or __doc__.splitlines()[0])
+    p.add_argument("--config", default=config)
     p.add_argument("--set", dest="overrides", action="append", default=[])
     p.add_argument("--budget-s", type=float, default=300.0, help="stop training after this")
-    p.add_argument("--eval-every", type=int, default=250_000)
+    p.add_argument("--eval-every", type=int, default=eval_every)
     p.add_argument("--episodes", type=int, default=200)
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--json", default=None, help="also write the result here")
@@ -171,7 +174,7 @@ def main(argv=None) -> int:
         args.seed,
         args.run_dir,
     )
-    report(out, TARGET_SUCCESS, TARGET_TIME_S, TARGET_MEDIAN_M)
+    report(out, *targets)
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=2))
     return 0

@@ -14,13 +14,11 @@ Target on a 2-core CPU: >= 95 % of episodes complete all waypoints within 120 s 
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_train_hover import report, run
+import bench_train_hover
 
 # Waypoint flying is hover plus transitions: three 1-4.5 m flights between random points, each
 # ending inside 0.2 m (a 2x looser ball than hover's success radius, and no 10 s of holding).
@@ -32,29 +30,11 @@ TARGET_SUCCESS = 0.95
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--config", default="waypoint_ppo")
-    p.add_argument("--set", dest="overrides", action="append", default=[])
-    p.add_argument("--budget-s", type=float, default=300.0, help="stop training after this")
-    p.add_argument("--eval-every", type=int, default=400_000)
-    p.add_argument("--episodes", type=int, default=200)
-    p.add_argument("--seed", type=int, default=None)
-    p.add_argument("--json", default=None, help="also write the result here")
-    p.add_argument("--run-dir", default=None, help="keep the run here (default: a temp dir)")
-    args = p.parse_args(argv)
-    out = run(
-        args.config,
-        args.overrides,
-        args.budget_s,
-        args.eval_every,
-        args.episodes,
-        args.seed,
-        args.run_dir,
-    )
-    report(out, TARGET_SUCCESS, TARGET_TIME_S, None)
-    if args.json:
-        Path(args.json).write_text(json.dumps(out, indent=2))
-    return 0
+    """Waypoint learnability: the hover benchmark's command line with this task's targets."""
+    return bench_train_hover.main(
+        argv, config="waypoint_ppo", eval_every=400_000,
+        targets=(TARGET_SUCCESS, TARGET_TIME_S, None), description=__doc__.splitlines()[0],
+    )  # fmt: skip
 
 
 if __name__ == "__main__":
