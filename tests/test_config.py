@@ -47,3 +47,18 @@ def test_failed_atomic_write_keeps_old_file_and_leaves_no_temp(tmp_path):
         atomic_write_bytes(path, "not bytes")  # type: ignore[arg-type]
     assert path.read_bytes() == b"old"
     assert [p.name for p in tmp_path.iterdir()] == ["out.bin"]
+
+
+def test_exponent_without_dot_is_a_number_but_words_are_not(tmp_path):
+    """PyYAML reads ``1e-5`` as a string; a float field still takes it, but no other string."""
+    from quadgym.config import from_dict, load_yaml
+    from quadgym.dynamics import QuadrotorParams
+
+    path = tmp_path / "v.yaml"
+    path.write_text("j_r_kg_m2: 1e-5\nmass_kg: 2.5\n")
+    params = from_dict(QuadrotorParams, load_yaml(path), prefix="vehicle")
+    assert params.j_r_kg_m2 == 1e-5
+    with pytest.raises(ConfigError, match=r"vehicle\.mass_kg: expected a number, got 'heavy'"):
+        from_dict(QuadrotorParams, {"mass_kg": "heavy"}, prefix="vehicle")
+    with pytest.raises(ConfigError, match=r"vehicle\.mass_kg: expected a number, got '2.5'"):
+        from_dict(QuadrotorParams, {"mass_kg": "2.5"}, prefix="vehicle")  # quoted: a string
