@@ -241,3 +241,25 @@ def test_registered_env_trains_with_plain_ppo():
 def test_run_dir_of_an_existing_run_is_refused(first_run, capsys):
     assert main([*TINY, "--run-dir", str(first_run)]) == 2
     assert "--resume" in capsys.readouterr().err
+
+
+def test_evaluate_reads_a_train_cli_run_end_to_end(first_run, tmp_path):
+    """The two CLIs meet: quadgym-evaluate on quadgym-train's run dir plus the LQR writes
+    metrics.json/CSV/PNGs, on the run's own task config, and the LQR rows hold hover."""
+    import csv
+
+    from quadgym.cli.evaluate import main as evaluate_main
+
+    out = tmp_path / "eval"
+    argv = ["--policy", str(first_run), "--controller", "lqr", "--episodes", "100",
+            "--out", str(out), "--set", "episode_s=10.0"]  # fmt: skip
+    assert evaluate_main(argv) == 0
+    doc = json.loads((out / "metrics.json").read_text())
+    rows = {r["agent"]: r for r in doc["rows"]}
+    assert len(rows) == 3 and {"lqr-rigid", "lqr-lag"} <= set(rows)
+    for name in ("lqr-rigid", "lqr-lag"):
+        assert rows[name]["success_rate"] >= 0.99
+    with open(out / "metrics.csv", newline="") as fh:
+        assert {r["agent"] for r in csv.DictReader(fh)} == set(rows)
+    pngs = {"error_vs_time.png", "summary.png", "trajectories_3d.png", "trajectories_axes.png"}
+    assert pngs <= {p.name for p in out.glob("*.png")}
