@@ -36,6 +36,7 @@ import scipy.linalg
 from quadgym.config import ConfigError, from_dict, load_yaml, resolve_config_path
 from quadgym.dynamics.linearize import hover_linear_model, hover_trim, numerical_jacobian
 from quadgym.dynamics.mixer import wrench_to_rotor_command
+from quadgym.dynamics.model import wrap_angle
 from quadgym.dynamics.params import QuadrotorParams
 from quadgym.dynamics.state import INPUT_DIM, RIGID_DIM, STATE_DIM
 
@@ -205,11 +206,6 @@ def design_lqr(
 
 
 # --------------------------------------------------------------------------- controller
-def wrap_angle(angle):
-    """Wrap angles (rad) to ``[-pi, pi)``."""
-    return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
-
-
 class LQRController:
     """Applies ``u = u_bar - K (x - x_ref)`` to N vehicles at once (no gain design here).
 

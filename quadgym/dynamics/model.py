@@ -77,6 +77,21 @@ ZERO_DISTURBANCE = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 Rhs = Callable[..., tuple]
 
 
+def rotation_terms(sph, cph, sth, cth, sps, cps) -> tuple:
+    """Body-to-world R = Rz(psi) Ry(theta) Rx(phi) (MODEL.md "Frames"), row-major, from sin/cos."""
+    ss, cs = sph * sth, cph * sth
+    return (
+        cth * cps, ss * cps - cph * sps, cs * cps + sph * sps,
+        cth * sps, ss * sps + cph * cps, cs * sps - sph * cps,
+        -sth, sph * cth, cph * cth,
+    )  # fmt: skip
+
+
+def wrap_angle(angle):
+    """Wrap radians to [-pi, pi)."""
+    return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
+
+
 def rotor_wrench(o1, o2, o3, o4, c: Coefficients) -> tuple:
     """Mixer (MODEL.md "Rotor forces"): ``(f_t, tau_x, tau_y, tau_z, Omega_r)`` of rotor speeds."""
     o1s, o2s, o3s, o4s = o1 * o1, o2 * o2, o3 * o3, o4 * o4
@@ -133,9 +148,10 @@ def rhs_full(s: Sequence, cmd: Sequence, d: Sequence, c: Coefficients, sin, cos)
     v_d = p * w - r * u + c.g * sph * cth + (d[1] - c.k_t * v) * c.inv_m
     w_d = q * u - p * v + c.g * cph * cth + (d[2] - c.k_t * w - f_t) * c.inv_m
     # Position rate = R(phi, theta, psi) [u v w] (MODEL.md "Frames").
-    x_d = cth * cps * u + (sph * sth * cps - cph * sps) * v + (cph * sth * cps + sph * sps) * w
-    y_d = cth * sps * u + (sph * sth * sps + cph * cps) * v + (cph * sth * sps - sph * cps) * w
-    z_d = -sth * u + sph * cth * v + cph * cth * w
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_terms(sph, cph, sth, cth, sps, cps)
+    x_d = r00 * u + r01 * v + r02 * w
+    y_d = r10 * u + r11 * v + r12 * w
+    z_d = r20 * u + r21 * v + r22 * w
     return (*eta_d, p_d, q_d, r_d, u_d, v_d, w_d, x_d, y_d, z_d,
             *rotor_rates(o1, o2, o3, o4, cmd, c))  # fmt: skip
 
@@ -155,9 +171,7 @@ def rhs_simplified(s: Sequence, cmd: Sequence, d: Sequence, c: Coefficients, sin
                                    omega_r, d, c)  # fmt: skip
     # Body force (wind - thrust on z) rotated to the world frame, then drag and gravity.
     fx, fy, fz = d[0], d[1], d[2] - u1
-    r00, r01, r02 = cth * cps, sph * sth * cps - cph * sps, cph * sth * cps + sph * sps
-    r10, r11, r12 = cth * sps, sph * sth * sps + cph * cps, cph * sth * sps - sph * cps
-    r20, r21, r22 = -sth, sph * cth, cph * cth
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = rotation_terms(sph, cph, sth, cth, sps, cps)
     xdd = (r00 * fx + r01 * fy + r02 * fz - c.k_t * xd) * c.inv_m
     ydd = (r10 * fx + r11 * fy + r12 * fz - c.k_t * yd) * c.inv_m
     zdd = c.g + (r20 * fx + r21 * fy + r22 * fz - c.k_t * zd) * c.inv_m

@@ -11,6 +11,7 @@ import numpy as np
 
 from quadgym.dynamics import QuadrotorParams
 from quadgym.dynamics import state as S
+from quadgym.dynamics.model import rotation_terms, wrap_angle  # noqa: F401 (re-export)
 from quadgym.tasks.config import InitConfig, RewardConfig, TaskConfig, TerminationConfig
 
 # Termination reasons (index into REASONS); 0 = still flying.
@@ -20,14 +21,8 @@ REASONS = ("", "ground", "flipped", "out_of_bounds", "nonfinite", "completed")
 
 def rotation_rows(phi, theta, psi) -> tuple:
     """Body-to-world rotation R = Rz(psi) Ry(theta) Rx(phi) (MODEL.md "Frames"), 9 rows."""
-    sph, cph, sth, cth = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
-    sps, cps = np.sin(psi), np.cos(psi)
-    ss, cs = sph * sth, cph * sth
-    return (
-        cth * cps, ss * cps - cph * sps, cs * cps + sph * sps,
-        cth * sps, ss * sps + cph * cps, cs * sps - sph * cps,
-        -sth, sph * cth, cph * cth,
-    )  # fmt: skip
+    return rotation_terms(np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta),
+                          np.sin(psi), np.cos(psi))  # fmt: skip
 
 
 def quaternion_from_euler(phi, theta, psi) -> tuple:
@@ -101,11 +96,6 @@ def sample_waypoints(rng: np.random.Generator, n: int, cfg: TaskConfig) -> np.nd
         return np.broadcast_to(home[None, :, None] + rel, (len(wp.waypoints), 3, n)).copy()
     box = np.asarray(wp.random_box_m, dtype=np.float64)[None, :, None]
     return home[None, :, None] + box * rng.uniform(-1.0, 1.0, size=(wp.num_random, 3, n))
-
-
-def wrap_angle(a):
-    """Wrap radians to [-pi, pi)."""
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
 
 
 def termination_code(

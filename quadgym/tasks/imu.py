@@ -12,14 +12,13 @@ from __future__ import annotations
 import numpy as np
 
 from quadgym.dynamics import state as S
-from quadgym.dynamics.model import Coefficients
+from quadgym.dynamics.model import Coefficients, rotor_wrench
 
 
 def accelerometer(X: np.ndarray, d: np.ndarray | None, c: Coefficients) -> np.ndarray:
     """Noise-free reading ``(3, N)``: minus the non-gravitational force per mass, body frame."""
     u, v, w = X[S.BODY_VELOCITY]
-    o = X[S.ROTORS]
-    f_t = c.k_f * np.sum(o * o, axis=0)
+    f_t = rotor_wrench(*X[S.ROTORS], c)[0]
     fx, fy, fz = -c.k_t * u, -c.k_t * v, -c.k_t * w - f_t
     if d is not None:
         fx, fy, fz = fx + d[0], fy + d[1], fz + d[2]
