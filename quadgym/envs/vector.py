@@ -14,7 +14,7 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 
 from quadgym.config import deep_merge as _merge
-from quadgym.config import from_dict, load_yaml, resolve_config_path
+from quadgym.config import from_dict, load_yaml, resolve_config_path, to_dict
 from quadgym.dynamics import QuadrotorDynamics, QuadrotorParams, wrench_to_rotor_command
 from quadgym.dynamics import state as S
 from quadgym.dynamics.model import Coefficients
@@ -31,25 +31,16 @@ def load_task_config(task: str = "hover", config: Any = None, **overrides) -> Ta
     """Resolve a TaskConfig: packaged YAML of ``task``, or ``config`` (path/dict/TaskConfig),
     with keyword ``overrides`` merged on top (nested dicts for sub-sections)."""
     if isinstance(config, TaskConfig):
-        base: dict = {}
-        cfg_obj = config
-    else:
-        cfg_obj = None
-        if config is None:
-            base = load_yaml(resolve_config_path(task, "task"))
-        elif isinstance(config, Mapping):
-            base = dict(config)
-        elif isinstance(config, (str, os.PathLike)):
-            base = load_yaml(resolve_config_path(config, "task"))
-        else:
-            raise TypeError(f"config must be a TaskConfig, mapping or path, got {type(config)}")
-        base.setdefault("task", task)
-    if cfg_obj is not None:
         if not overrides:
-            return cfg_obj
-        from quadgym.config import to_dict
-
-        base = to_dict(cfg_obj)
+            return config
+        base = to_dict(config)
+    elif config is None or isinstance(config, (str, os.PathLike)):
+        base = load_yaml(resolve_config_path(task if config is None else config, "task"))
+    elif isinstance(config, Mapping):
+        base = dict(config)
+    else:
+        raise TypeError(f"config must be a TaskConfig, mapping or path, got {type(config)}")
+    base.setdefault("task", task)
     return from_dict(TaskConfig, _merge(base, overrides))
 
 
