@@ -8,6 +8,7 @@ import math
 import pickle
 import shutil
 import signal
+import os
 import subprocess
 import sys
 import time
@@ -514,6 +515,18 @@ def test_cli_plot_failure_keeps_metrics_and_table(tmp_path):
     doc = json.loads((out / "metrics.json").read_text())
     assert doc["complete"] and [r["agent"] for r in doc["rows"]] == ["lqr-lag"]
     assert "summary.png" in proc.stderr and "metrics" in proc.stderr.splitlines()[-1]
+
+
+def test_cli_output_piped_into_a_reader_that_leaves_exits_141_quietly(tmp_path):
+    # `quadgym-evaluate ... | head -1`: the reader closes the pipe before the table is printed.
+    read, write = os.pipe()
+    os.close(read)
+    proc = subprocess.run([CLI, "--controller", "lqr", "lqi", "--episodes", "2", "--set",
+                           "episode_s=0.2", "--out", str(tmp_path / "o")], stdout=write,
+                          stderr=subprocess.PIPE, text=True, timeout=120)  # fmt: skip
+    os.close(write)
+    assert proc.returncode == 141, proc.stderr
+    assert "Traceback" not in proc.stderr and "BrokenPipe" not in proc.stderr, proc.stderr
 
 
 def test_cli_ctrl_c_during_start_up_is_one_line_exit_130(run_dir, tmp_path):

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import math
+import os
 import signal
 import sys
 import warnings
@@ -94,7 +95,8 @@ def run_main(
 ) -> int:
     """Parse ``argv`` and call ``run(args)``; user mistakes become one line and exit 2,
     Ctrl-C becomes one line and exit 130 (a ``KeyboardInterrupt`` carrying ``signum``, such as
-    SIGTERM turned into one by the training loop: ``128 + signum``)."""
+    SIGTERM turned into one by the training loop: ``128 + signum``), a closed stdout pipe
+    exits 141 (``128 + SIGPIPE``) without a traceback."""
     argv = list(sys.argv[1:] if argv is None else argv)
 
     def one_line_error(message: str):  # argparse's error, without the usage block
@@ -119,6 +121,12 @@ def run_main(
         signum = getattr(exc, "signum", signal.SIGINT)
         print(f"{prog}: interrupted ({signal.Signals(signum).name})", file=sys.stderr)
         return 128 + int(signum)
+    except BrokenPipeError:
+        # The reader of stdout left (``quadgym-evaluate ... | head``): exit as a program killed
+        # by SIGPIPE would, quietly; stdout goes to /dev/null so the interpreter's last flush
+        # does not raise again (the recipe of Python's signal module documentation).
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + int(signal.SIGPIPE)
 
 
 class Terminated(KeyboardInterrupt):
