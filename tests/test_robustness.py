@@ -112,6 +112,27 @@ def test_randomization_draws_are_per_env_reproducible_and_in_range():
     assert np.all((w0 >= 2.0) & (w0 <= 4.0))  # mean 3 +/- 1 m/s
 
 
+def test_a_factor_range_draws_one_sided_factors_and_evaluation_switches_it_off(tmp_path):
+    env = QuadVectorEnv(4096, randomization={"tau_motor": [0.4, 2.4], "mass": 0.2})
+    env.reset(seed=3)
+    p = QuadrotorParams.default()
+    tau = env.task_state.randomized["tau_motor_s"] / p.tau_motor_s
+    mass = env.task_state.randomized["mass_kg"] / p.mass_kg
+    assert tau.min() >= 0.4 and tau.max() <= 2.4
+    assert tau.min() < 0.45 and tau.max() > 2.35 and abs(tau.mean() - 1.4) < 0.03  # U(0.4, 2.4)
+    assert mass.min() >= 0.8 and mass.max() <= 1.2  # the fraction form, unchanged
+    path = tmp_path / "task.yaml"
+    path.write_text("task: hover\nrandomization: {tau_motor: [0.4, 2.4]}\n")
+    plan = resolve(EvalRequest(config=str(path), controller=["lqi"], out=str(tmp_path / "o")))
+    assert plan.conditions[0][0].config.randomization.tau_motor == 0.0
+    with pytest.raises(ConfigError, match=r"randomization.tau_motor must be a fraction in \[0, "
+                       r"1\) or a factor range \[low, high\] with 0 < low <= high, got \[2.0"):
+        load_task_config(randomization={"tau_motor": [2.0, 1.0]})
+    with pytest.raises(ConfigError, match=r"randomization.mass: \[1.0\] fits none of: expected a"
+                       r" number, got \[1.0\]; expected 2 values, got 1"):
+        load_task_config(randomization={"mass": [1.0]})
+
+
 @pytest.mark.parametrize(
     ("task", "extra"),
     [("hover", {}), ("track", {}), ("hover", {"action_mode": "ctbr", "physics_substeps": 2})],

@@ -229,6 +229,8 @@ def _zeroed(value):
         return False
     if isinstance(value, (int, float)):
         return type(value)(0)
+    if isinstance(value, list):  # a randomization factor range [low, high]
+        return 0.0
     return value
 
 

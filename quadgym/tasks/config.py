@@ -145,17 +145,32 @@ class ObservationConfig:
                "in [0, 1]", self.complementary_alpha)  # fmt: skip
 
 
+Factor = float | tuple[float, float]
+
+
+def factor_range(value: Factor) -> tuple[float, float] | None:
+    """A randomized factor's ``(low, high)`` (``frac`` -> ``(1 - frac, 1 + frac)``), None when off."""
+    if isinstance(value, tuple):
+        return value
+    return (1.0 - value, 1.0 + value) if value > 0 else None
+
+
 @dataclass(frozen=True)
 class RandomizationConfig:
-    """Per-episode domain randomization: each value is drawn from ``nominal * (1 +/- frac)``."""
+    """Per-episode domain randomization, one draw per env.
 
-    mass: float = 0.0
-    inertia: float = 0.0
-    k_f: float = 0.0
-    k_m: float = 0.0
-    tau_motor: float = 0.0
-    motor_gain: float = 0.0
-    drag: float = 0.0  # translational and rotational drag coefficients together
+    The vehicle factors (``mass`` .. ``drag``) are a fraction ``frac``, drawn from
+    ``nominal * (1 + frac U(-1, 1))``, or a factor range ``[low, high]``, drawn from
+    ``nominal * U(low, high)`` (e.g. ``tau_motor: [0.4, 2.4]``, one-sided around the nominal).
+    """
+
+    mass: Factor = 0.0
+    inertia: Factor = 0.0
+    k_f: Factor = 0.0
+    k_m: Factor = 0.0
+    tau_motor: Factor = 0.0
+    motor_gain: Factor = 0.0
+    drag: Factor = 0.0  # translational and rotational drag coefficients together
     motor_asymmetry: float = 0.0  # each rotor's k_f scaled by its own 1 +/- frac
     com_offset_m: float = 0.0  # centre of mass offset by U(-v, v) m in body x and y
     action_latency_steps: int = 0  # extra actuation delay U{0..v} control steps
@@ -170,13 +185,18 @@ class RandomizationConfig:
                        value)  # fmt: skip
             elif key == "wind_speed_m_s":
                 _nonneg((f"randomization.{key}", value))
+            elif isinstance(value, tuple):
+                _check(0 < value[0] <= value[1], f"randomization.{key}",
+                       "a fraction in [0, 1) or a factor range [low, high] with 0 < low <= high",
+                       list(value))  # fmt: skip
             else:
-                _check(0 <= value < 1, f"randomization.{key}", "in [0, 1)", value)
+                _check(0 <= value < 1, f"randomization.{key}",
+                       "a fraction in [0, 1) or a factor range [low, high]", value)  # fmt: skip
 
     @property
     def enabled(self) -> bool:
-        """True when any fraction is non-zero."""
-        return any(v > 0 for v in vars(self).values())
+        """True when any key randomizes something."""
+        return any(isinstance(v, tuple) or v > 0 for v in vars(self).values())
 
 
 MAX_LATENCY_STEPS = 10

@@ -18,6 +18,7 @@ import numpy as np
 
 from quadgym.dynamics import QuadrotorParams
 from quadgym.dynamics.model import Coefficients
+from quadgym.tasks.config import factor_range
 
 RANDOMIZED: dict[str, tuple[str, ...]] = {
     "mass": ("mass_kg",),
@@ -37,14 +38,18 @@ ASYMMETRY_PATTERN = (-1.0, -1.0, 1.0, 1.0)
 
 
 def sample_parameters(rng: np.random.Generator, n: int, cfg, plant: QuadrotorParams) -> dict:
-    """Per-env parameter values ``field -> (n,)``: ``nominal * (1 + frac U(-1, 1))`` for every
-    key with a non-zero fraction (in ``RANDOMIZED`` order; one uniform draw per key)."""
+    """Per-env parameter values ``field -> (n,)``: ``nominal * (1 + frac U(-1, 1))``, or
+    ``nominal * U(low, high)`` for a factor range, for every key that is on (in ``RANDOMIZED``
+    order; one uniform draw per key)."""
     out = {}
     for key, fields in RANDOMIZED.items():
-        frac = getattr(cfg, key)
-        if frac == 0:
+        value = getattr(cfg, key)
+        if isinstance(value, tuple):
+            scale = rng.uniform(value[0], value[1], size=n)
+        elif value > 0:
+            scale = 1.0 + value * rng.uniform(-1.0, 1.0, size=n)
+        else:
             continue
-        scale = 1.0 + frac * rng.uniform(-1.0, 1.0, size=n)
         for name in fields:
             out[name] = getattr(plant, name) * scale
     return out
@@ -55,7 +60,9 @@ def active(task_cfg) -> bool:
     a = task_cfg.asymmetry
     r = task_cfg.randomization
     return (
-        any(getattr(r, k) > 0 for k in (*RANDOMIZED, "motor_asymmetry", "com_offset_m"))
+        any(factor_range(getattr(r, k)) is not None for k in RANDOMIZED)
+        or r.motor_asymmetry > 0
+        or r.com_offset_m > 0
         or a.motor != 0
         or a.com_x_m != 0
         or a.com_y_m != 0
