@@ -145,8 +145,10 @@ def _convert(value: Any, tp: Any, key: str) -> Any:
             except ConfigError as exc:
                 errors.append(str(exc))
         raise ConfigError(
-            errors[0] if len(errors) == 1 else f"{key}: {value!r} fits none of: " + "; ".join(
-                e.removeprefix(f"{key}: ") for e in errors)
+            errors[0]
+            if len(errors) == 1
+            else f"{key}: {value!r} fits none of: "
+            + "; ".join(e.removeprefix(f"{key}: ") for e in errors)
         )
     if origin is typing.Literal:
         allowed = typing.get_args(tp)

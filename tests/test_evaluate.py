@@ -5,10 +5,10 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
 import pickle
 import shutil
 import signal
-import os
 import subprocess
 import sys
 import time

@@ -125,11 +125,17 @@ def test_a_factor_range_draws_one_sided_factors_and_evaluation_switches_it_off(t
     path.write_text("task: hover\nrandomization: {tau_motor: [0.4, 2.4]}\n")
     plan = resolve(EvalRequest(config=str(path), controller=["lqi"], out=str(tmp_path / "o")))
     assert plan.conditions[0][0].config.randomization.tau_motor == 0.0
-    with pytest.raises(ConfigError, match=r"randomization.tau_motor must be a fraction in \[0, "
-                       r"1\) or a factor range \[low, high\] with 0 < low <= high, got \[2.0"):
+    with pytest.raises(
+        ConfigError,
+        match=r"randomization.tau_motor must be a fraction in \[0, "
+        r"1\) or a factor range \[low, high\] with 0 < low <= high, got \[2.0",
+    ):
         load_task_config(randomization={"tau_motor": [2.0, 1.0]})
-    with pytest.raises(ConfigError, match=r"randomization.mass: \[1.0\] fits none of: expected a"
-                       r" number, got \[1.0\]; expected 2 values, got 1"):
+    with pytest.raises(
+        ConfigError,
+        match=r"randomization.mass: \[1.0\] fits none of: expected a"
+        r" number, got \[1.0\]; expected 2 values, got 1",
+    ):
         load_task_config(randomization={"mass": [1.0]})
 
 

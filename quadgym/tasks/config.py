@@ -149,7 +149,7 @@ Factor = float | tuple[float, float]
 
 
 def factor_range(value: Factor) -> tuple[float, float] | None:
-    """A randomized factor's ``(low, high)`` (``frac`` -> ``(1 - frac, 1 + frac)``), None when off."""
+    """A randomized factor as ``(low, high)`` (``frac``: ``(1 - frac, 1 + frac)``); None: off."""
     if isinstance(value, tuple):
         return value
     return (1.0 - value, 1.0 + value) if value > 0 else None
