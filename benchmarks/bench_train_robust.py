@@ -89,6 +89,7 @@ def main(argv=None) -> int:
     ap.add_argument("--episodes", type=int, default=100, help="starts per grid cell")
     ap.add_argument("--set", nargs="+", action="extend", default=[], metavar="KEY=VALUE")
     ap.add_argument("--json", help="write the results here")
+    ap.add_argument("--keep", help="keep the run directory here (default: a temporary one)")
     args = ap.parse_args(argv)
     sets = [*args.set, f"train.seed={args.seed}", f"train.checkpoint_freq={args.every}",
             f"train.eval_freq={args.every}", "train.eval_episodes=50",
@@ -96,7 +97,7 @@ def main(argv=None) -> int:
     cfg = load_train_config(args.config, sets)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        run_dir = Path(tmp) / "run"
+        run_dir = Path(args.keep) if args.keep else Path(tmp) / "run"
         res = train(cfg, run_dir=run_dir, log=print, extra_callbacks=[stop_after(args.budget_s)])
         wall = {h["timesteps"]: h["wall_time_s"] for h in res.history}
         steps = sorted(int(p.stem.split("_")[2]) for p in (run_dir / "checkpoints").glob(

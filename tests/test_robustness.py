@@ -148,8 +148,8 @@ def test_float_path_equals_the_array_path_with_every_feature_on(task, extra):
     kw = dict(task=task, **extra, randomization=ALL_RANDOM,
               wind={"enabled": True, "model": "dryden", "mean_speed_m_s": 4.0,
                     "moment_per_rate_Nm_s_rad": 0.01},
-              observation={"noise_std": {"err": 0.01, "rates": 0.02}, "error_integral": True,
-                           "history_steps": 2},
+              observation={"noise_std": {"err": 0.01, "rates": 0.02, "acc": 0.05},
+                           "error_integral": True, "history_steps": 2, "accelerometer": True},
               asymmetry={"motor": 0.02, "com_x_m": 0.005})  # fmt: skip
     env = QuadVectorEnv(1, **kw)
     env.reset(seed=4)
@@ -245,6 +245,23 @@ def test_error_integral_is_the_clipped_sum_of_the_error_and_restarts_at_reset():
     assert np.any(np.abs(total) == 0.05)  # the clip was reached
     obs, _ = env.reset(seed=3)
     assert np.all(obs[:, sl["err_integral"]] == 0)
+
+
+def test_accelerometer_term_reads_the_wind_force_and_the_thrust_per_mass():
+    # Level, at rest, rotors at hover speed, a steady 3 m/s wind: the reading is minus the
+    # non-gravitational force per mass, body frame: -k v_air / m in x, y and +g in z.
+    still = {"position_m": 0.0, "attitude_rad": 0.0, "yaw_rad": 0.0, "velocity_m_s": 0.0,
+             "body_rate_rad_s": 0.0}  # fmt: skip
+    env = QuadVectorEnv(3, init=still, observation={"accelerometer": True},
+                        wind={"enabled": True, "mean_speed_m_s": 3.0, "gust_std_m_s": 0.0},
+                        randomization={"mass": 0.3})  # fmt: skip
+    obs, _ = env.reset(seed=2)
+    s, p = env.task_state, QuadrotorParams.default()
+    mass = s.randomized["mass_kg"]
+    acc = obs[:, env.observation_layout.slices["acc"]]
+    np.testing.assert_allclose(acc[:, :2], (-0.3 * s.air_mean[:2] / mass).T, rtol=1e-5)
+    np.testing.assert_allclose(acc[:, 2], p.mass_kg * p.gravity_m_s2 / mass, rtol=1e-5)
+    assert env.observation_layout.names[-3:] == ["acc_x", "acc_y", "acc_z"]
 
 
 def test_default_hover_observation_layout_is_unchanged():

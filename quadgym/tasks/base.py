@@ -376,6 +376,8 @@ class Task:
         else:
             euler, rates = [x[S.PHI], x[S.THETA], x[S.PSI]], [x[S.P], x[S.Q], x[S.R]]
             obs_rot, acc = rot, None
+            if self.cfg.observation.accelerometer:
+                acc = imu.accelerometer(x, s.disturbance, s.coeffs)
         next_rel = None
         if "next_target" in self.layout.slices:
             nxt = P.target(s.targets, s.target_index + 1, k)

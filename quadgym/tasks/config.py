@@ -124,6 +124,10 @@ class ObservationConfig:
     # The rotor term and action of the last history_steps steps before the current ones
     # (term "history"): what identifies the motor lag and the delay (docs/robustness.md).
     history_steps: int = 0
+    # The accelerometer reading (term "acc": minus the non-gravitational force per mass, body
+    # frame, m/s^2) beside the true attitude: it feels a gust's force, and the thrust per mass,
+    # before the position does (docs/robustness.md).
+    accelerometer: bool = False
 
     def __post_init__(self) -> None:
         _check(math.isfinite(self.error_integral_limit_m_s) and self.error_integral_limit_m_s > 0,

@@ -10,16 +10,19 @@ current target, world NED):
 | attitude | R00..R22, q0..q3 or sin_phi.. | 1 | R row-major, quaternion (q0 >= 0), Euler sin/cos |
 | rates | p q r | 100 | body rates, rad/s (gyro reading in IMU mode) |
 | rotors | rotor1..rotor4 | max(1, hover/scale) | (Omega/motor_gain - hover) / (max - hover) cmd |
-| acc | acc_x acc_y acc_z | 100 | accelerometer, m/s^2 (IMU mode) |
+| acc | acc_x acc_y acc_z | 100 | accelerometer, body, m/s^2 (IMU mode; else ``accelerometer``) |
 | prev_action | prev_a1..prev_a4 | 1 | previous (clipped) action |
 | next_target | next_x next_y next_z | 2 max_distance + 10 | next waypoint - current, m |
 | ref_vel | ref_vx ref_vy ref_vz | 100 | reference velocity r'(t), world NED, m/s (track) |
 | ref_acc | ref_ax ref_ay ref_az | 100 | reference acceleration r''(t), m/s^2 (track) |
 | lookahead | ahead{k}_x .. | 2 max_distance + 10 | r(t + k dt) - r(t) per k, m (track) |
 
-With a moving target (the track task) ``vel`` is the velocity relative to it, ``v - r'(t)``.
 | err_integral | int_x int_y int_z | error_integral_limit_m_s | integral of err, clipped, m s |
 | history | h1_rotor1..h1_a4, h2_.. | rotors bound | rotors, action 1..H steps before now |
+
+With a moving target (the track task) ``vel`` is the velocity relative to it, ``v - r'(t)``.
+``observation.accelerometer`` appends ``acc`` (noise-free; ``noise_std.acc`` adds noise) after
+the other terms when the IMU mode (which already has it after ``rotors``) is off.
 
 Observations are clipped to the bounds. :meth:`ObservationLayout.decode_state` maps an
 observation back to the vehicle state *as the agent sees it* (see there).
@@ -110,6 +113,8 @@ class ObservationLayout:
         if o.error_integral:
             terms.append(ObsTerm("err_integral", ("int_x", "int_y", "int_z"),
                                  o.error_integral_limit_m_s))  # fmt: skip
+        if o.accelerometer and not o.imu:
+            terms.append(ObsTerm("acc", ("acc_x", "acc_y", "acc_z"), 100.0))
         return cls(
             terms=tuple(terms),
             attitude=o.attitude,
