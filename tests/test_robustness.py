@@ -149,7 +149,8 @@ def test_float_path_equals_the_array_path_with_every_feature_on(task, extra):
               wind={"enabled": True, "model": "dryden", "mean_speed_m_s": 4.0,
                     "moment_per_rate_Nm_s_rad": 0.01},
               observation={"noise_std": {"err": 0.01, "rates": 0.02, "acc": 0.05},
-                           "error_integral": True, "history_steps": 2, "accelerometer": True},
+                           "error_integral": True, "error_integral_radius_m": 1.0,
+                           "history_steps": 2, "accelerometer": True},
               asymmetry={"motor": 0.02, "com_x_m": 0.005})  # fmt: skip
     env = QuadVectorEnv(1, **kw)
     env.reset(seed=4)
@@ -245,6 +246,20 @@ def test_error_integral_is_the_clipped_sum_of_the_error_and_restarts_at_reset():
     assert np.any(np.abs(total) == 0.05)  # the clip was reached
     obs, _ = env.reset(seed=3)
     assert np.all(obs[:, sl["err_integral"]] == 0)
+
+
+def test_conditional_error_integral_sums_only_inside_the_radius():
+    env = QuadVectorEnv(64, observation={"error_integral": True, "error_integral_radius_m": 0.8})
+    obs, _ = env.reset(seed=5)
+    sl = env.observation_layout.slices
+    total = np.zeros((64, 3))
+    for _ in range(10):
+        obs, *_ = env.step(np.zeros((64, 4)))
+        err = env.state[:, 9:12] - env.target
+        inside = np.linalg.norm(err, axis=1) < 0.8
+        total = total + env.dt * err * inside[:, None]
+    np.testing.assert_allclose(obs[:, sl["err_integral"]], total, atol=1e-6)
+    assert np.any(np.all(total == 0, axis=1)) and np.any(np.all(total != 0, axis=1))
 
 
 def test_accelerometer_term_reads_the_wind_force_and_the_thrust_per_mass():

@@ -306,10 +306,11 @@ class Task:
             index = P.advance(index, reached, self.num_targets)
         err_int = s.err_integral
         if err_int is not None:  # clipped integral of the error to the target flown toward
-            lim, e = (
-                self.cfg.observation.error_integral_limit_m_s,
-                (x[S.X] - tgt[0], x[S.Y] - tgt[1], x[S.Z] - tgt[2]),
-            )
+            o = self.cfg.observation
+            lim, e = o.error_integral_limit_m_s, [x[S.X] - tgt[0], x[S.Y] - tgt[1], x[S.Z] - tgt[2]]
+            if o.error_integral_radius_m > 0:  # conditional integration (bool factor: 1 or 0)
+                inside = dist < o.error_integral_radius_m
+                e = [ei * inside for ei in e]
             err_int = P.rows([m.minimum(m.maximum(i + self.dt * ei, -lim), lim)
                               for i, ei in zip(err_int, e)])  # fmt: skip
         history = s.history

@@ -121,6 +121,10 @@ class ObservationConfig:
     # zeroed at reset: what a policy needs to cancel a steady force (docs/robustness.md).
     error_integral: bool = False
     error_integral_limit_m_s: float = 2.0
+    # > 0: integrate only while the distance to the target is below it (conditional
+    # integration, the anti-windup of LQI/PID): the 1-2 m s the transient from a random start
+    # would add is kept out, so the integral holds the trim. 0: integrate everywhere.
+    error_integral_radius_m: float = 0.0
     # The rotor term and action of the last history_steps steps before the current ones
     # (term "history"): what identifies the motor lag and the delay (docs/robustness.md).
     history_steps: int = 0
@@ -133,6 +137,7 @@ class ObservationConfig:
         _check(math.isfinite(self.error_integral_limit_m_s) and self.error_integral_limit_m_s > 0,
                "observation.error_integral_limit_m_s", "> 0",
                self.error_integral_limit_m_s)  # fmt: skip
+        _nonneg(("observation.error_integral_radius_m", self.error_integral_radius_m))
         _check(isinstance(self.history_steps, int) and 0 <= self.history_steps <= 10,
                "observation.history_steps", "an integer in [0, 10]",
                self.history_steps)  # fmt: skip
