@@ -63,7 +63,8 @@ def evaluate(run: Path, episodes: int, out: Path) -> dict:
                           plots=False, out=str(out / name))  # fmt: skip
         (result,) = run_plan(resolve(req, warn=quiet), command=["bench"], log=quiet)
         worst = min(result.rows, key=lambda r: r["success_rate"])
-        res[name] = {"min_success": worst["success_rate"], "worst_cell": worst["cell"]}
+        res[name] = {"min_success": worst["success_rate"], "worst_cell": worst["cell"],
+                     "cells": [(r["cell"], r["success_rate"]) for r in result.rows]}  # fmt: skip
     req = EvalRequest(policy=[str(run)], overrides=["wind.enabled=false"], episodes=episodes,
                       plots=False, out=str(out / "nominal"))  # fmt: skip
     (result,) = run_plan(resolve(req, warn=quiet), command=["bench"], log=quiet)

@@ -341,6 +341,11 @@ def test_search_with_optuna_and_asha_writes_the_best_config(tmp_path):
         cfg = load_train_config(Path(t["run_dir"]) / "config.yaml")
         assert cfg.ppo.learning_rate == pytest.approx(p["ppo.learning_rate"])
         assert cfg.ppo.policy_kwargs.activation_fn == p["ppo.policy_kwargs.activation_fn"]
+        # a trial ASHA stopped still ends as a complete run directory (model, summary)
+        summary = json.loads((Path(t["run_dir"]) / "summary.json").read_text())
+        assert (Path(t["run_dir"]) / "model.zip").is_file()
+        if t["status"] == "stopped":
+            assert summary["stopped_early_at"] == summary["timesteps"] < 1536, summary
     scored = [t for t in results["trials"] if "median_final_distance_m" in t["last"]]
     best = min(scored, key=lambda t: t["last"]["median_final_distance_m"])
     assert results["best"]["trial"] == best["trial"]

@@ -218,6 +218,31 @@ def test_keyboard_interrupt_saves_a_resumable_run(tmp_path):
     assert s["interrupted"] is False and s["timesteps"] >= 256
 
 
+@pytest.mark.parametrize("stop", ["return False", "SystemExit"])
+def test_on_eval_stops_training_early_and_the_run_is_saved(stop, tmp_path):
+    # on_eval returning False, or raising SystemExit as Ray Tune's report does when ASHA stops
+    # a trial: training ends at that evaluation with a complete run directory.
+    def on_eval(row):
+        if row["timesteps"] >= 128:
+            if stop == "SystemExit":
+                raise SystemExit(0)
+            return False
+        return True
+
+    sets = [a for a in TINY if "=" in a and not a.startswith("--")]
+    cfg = load_train_config("hover_ppo", [*sets, "train.total_timesteps=512"])
+    run = tmp_path / "run"
+    if stop == "SystemExit":
+        with pytest.raises(SystemExit):
+            train(cfg, run_dir=run, progress_bar=False, log=None, on_eval=on_eval)
+    else:
+        train(cfg, run_dir=run, progress_bar=False, log=None, on_eval=on_eval)
+    s = json.loads((run / "summary.json").read_text())
+    assert s["stopped_early_at"] == s["timesteps"] == saved_num_timesteps(run / "model.zip")
+    assert 128 <= s["timesteps"] < 512 and s["interrupted"] is False
+    assert (run / "vecnormalize.pkl").is_file() and s["final_eval"]["episodes"] == 4
+
+
 def test_python_m_quadgym_dispatches(capsys):
     assert module_main(["train", "--set", "ppo.n_stepz=3"]) == 2
     assert "ppo.n_stepz" in capsys.readouterr().err

@@ -18,6 +18,7 @@ report, ``final_*`` (the final evaluation of ``summary.json``) and ``resumed_fro
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import tempfile
 from collections.abc import Mapping
@@ -28,6 +29,7 @@ from quadgym.sweeps.spec import trial_config
 from quadgym.training import TrainConfig, build_train_config, latest_model, train
 
 SUCCESS_LEVEL = 0.95
+STOP_SAVE_TIMEOUT_S = 120
 
 
 def trial_name(config: Mapping[str, Any], trial_id: str) -> str:
@@ -139,6 +141,10 @@ def run_trial(config: dict[str, Any], sweep_dir: str, base: dict[str, Any]) -> N
     """
     from ray import tune
 
+    # A trial Tune stops (ASHA: tune.report raises SystemExit) saves its run directory before
+    # it exits (quadgym.training.train); Tune waits TUNE_FUNCTION_THREAD_TIMEOUT_S (default
+    # 2 s, read in this process) for that before it reuses the worker.
+    os.environ["TUNE_FUNCTION_THREAD_TIMEOUT_S"] = str(STOP_SAVE_TIMEOUT_S)
     ctx = tune.get_context()
     name = trial_name(config, ctx.get_trial_id())
     if "trial" in config:

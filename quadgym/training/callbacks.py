@@ -127,9 +127,8 @@ class PeriodicEval(BaseCallback):
             self.best = row
             self.best_dir.mkdir(parents=True, exist_ok=True)
             save_policy(self.model, self.best_dir, "best_model.zip", row)
-        if self.report is not None:
-            self.report(row)
-        return True
+        # report(row) returning False stops training early (the run is saved as usual)
+        return self.report is None or self.report(row) is not False
 
 
 class PeriodicCheckpoint(BaseCallback):

@@ -3,7 +3,8 @@
 ``summary.json``: ``timesteps`` (trained so far), ``total_timesteps`` (the target),
 ``wall_time_s`` (all segments: set-up, training, periodic evaluation), ``steps_per_s`` (last
 segment), ``eval_time_s``, ``interrupted``, ``interrupted_by`` (``SIGINT``/``SIGTERM`` or null),
-``resumed_from_timesteps`` (null on a fresh run), ``final_eval`` (the final model,
+``resumed_from_timesteps`` (null on a fresh run), ``stopped_early_at`` (the timesteps at
+which ``on_eval`` stopped training, e.g. ASHA in a sweep; else null), ``final_eval`` (the final model,
 deterministic, ``train.eval_episodes`` episodes on the eval seed: ``episodes``,
 ``success_rate``, ``mean_final_distance_m``, ``median_final_distance_m``, ``mean_reward``,
 ``std_reward``, ``mean_length``), ``best`` (the evaluation row of ``best/best_model.zip``) and
@@ -202,6 +203,8 @@ class _Run:
     prev: dict[str, Any] = field(default_factory=dict)  # the previous summary.json
     best: dict[str, Any] | None = None
     steps0: int = 0  # model.num_timesteps when this segment's learn started
+    stopped_early: int | None = None  # timesteps at which on_eval asked to stop
+    exit_after_save: bool = False  # on_eval raised SystemExit: re-raised once saved
 
     @property
     def start(self) -> int:
@@ -237,7 +240,10 @@ def train(
     ``cfg.train.total_timesteps`` steps in total (a directory with no saved model yet starts
     from scratch). SIGINT/SIGTERM stop training cleanly: model, stats and summary
     (``interrupted: true``) are written, so the run can be resumed. ``on_eval(row)`` is called
-    with every periodic evaluation row (the ``summary.json`` ``evaluations`` format).
+    with every periodic evaluation row (the ``summary.json`` ``evaluations`` format); when it
+    returns False (or raises SystemExit, as Ray Tune's ``tune.report`` does when a scheduler
+    such as ASHA stops a trial) training stops there and the run is saved as usual, with
+    ``stopped_early_at`` in the summary; the SystemExit is re-raised after the save.
     Raises RunDirError (in use, holds a run, unwritable, damaged files) before training.
     """
     import torch
@@ -254,6 +260,8 @@ def train(
             summary = _save(cfg, run, t0, signals, eval_cb, resume, log)
         finally:
             run.close()
+    if run.exit_after_save:
+        raise SystemExit(0)  # saved; now end as the caller (Ray Tune) asked
     return TrainResult(run.dir, summary, run.model, summary["evaluations"])
 
 
@@ -307,10 +315,12 @@ def _learn(cfg, run: _Run, t0: float, signals, log, extra_callbacks, on_eval, pr
 
     t = cfg.train
 
-    def report(row: dict[str, Any]) -> None:
+    def report(row: dict[str, Any]) -> bool:
         log(_format_eval(row))
-        if on_eval is not None:
-            on_eval(row)
+        if on_eval is not None and on_eval(row) is False:
+            run.stopped_early = int(row["timesteps"])
+            return False
+        return True
 
     eval_cb = None
     callbacks: list[Any] = [cb.StopWhen(lambda: signals.received is not None)]
@@ -332,6 +342,9 @@ def _learn(cfg, run: _Run, t0: float, signals, log, extra_callbacks, on_eval, pr
                         reset_num_timesteps=run.point is None, tb_log_name="PPO")  # fmt: skip
     except KeyboardInterrupt as exc:  # a second Ctrl-C, or raised by a callback
         signals.received = signals.received or getattr(exc, "signum", signal.SIGINT)
+    except SystemExit:  # raised by on_eval: Ray Tune ending a trial (ASHA) at its report
+        run.exit_after_save = True
+        run.stopped_early = int(run.model.num_timesteps)
     return eval_cb
 
 
@@ -360,6 +373,7 @@ def _save(cfg, run: _Run, t0: float, signals, eval_cb, resume: bool, log) -> dic
         "interrupted": interrupted,
         "interrupted_by": signal.Signals(signals.received).name if interrupted else None,
         "resumed_from_timesteps": int(run.start) if resume else None,
+        "stopped_early_at": run.stopped_early,
         "final_eval": final,
         "best": eval_cb.best if eval_cb is not None else run.best,
         "evaluations": history,
