@@ -4,8 +4,8 @@
 ``wall_time_s`` (all segments: set-up, training, periodic evaluation), ``steps_per_s`` (last
 segment), ``eval_time_s``, ``interrupted``, ``interrupted_by`` (``SIGINT``/``SIGTERM`` or null),
 ``resumed_from_timesteps`` (null on a fresh run), ``stopped_early_at`` (the timesteps at
-which ``on_eval`` stopped training, e.g. ASHA in a sweep; else null), ``final_eval`` (the final model,
-deterministic, ``train.eval_episodes`` episodes on the eval seed: ``episodes``,
+which ``on_eval`` stopped training, e.g. ASHA in a sweep; else null), ``final_eval`` (the
+final model, deterministic, ``train.eval_episodes`` episodes on the eval seed: ``episodes``,
 ``success_rate``, ``mean_final_distance_m``, ``median_final_distance_m``, ``mean_reward``,
 ``std_reward``, ``mean_length``), ``best`` (the evaluation row of ``best/best_model.zip``) and
 ``evaluations`` (one row per periodic evaluation: ``timesteps``, ``wall_time_s``,
