@@ -1,10 +1,10 @@
 # Robust PPO on quadgym/Hover-v0: trained under domain randomization, actuation latency and
 # gusty wind so that one policy holds hover over the robustness grids (docs/robustness.md).
-# Same PPO settings as hover_ppo.yaml; what differs is the training distribution and one
-# observation terms. benchmarks/bench_train_robust.py measures time-to-target.
-# Measured (seed 0, 6M steps, ~220 s on the shared 2-core machine): it does NOT yet meet
-# the issue-9 targets (docs/robustness.md has the grids and what fails: tau_m x2 with delay,
-# mass x0.7 in a 4 m/s wind, 10 % motor asymmetry, a 3-4 cm nominal median error).
+# Same PPO settings as hover_ppo.yaml; what differs is the training distribution, the
+# observation (error integral, rotor/action history, accelerometer), a body-rate penalty and
+# the budget (24M steps). benchmarks/bench_train_robust.py measures time-to-target (seeds 0-2:
+# README "Robustness"); every choice below was measured against the one before it (seed 0,
+# 14M steps, 50 starts per cell; "mass x wind" / "tau x latency" = the worst cell of each grid).
 env:
   task: hover
   action_mode: rotor
@@ -22,6 +22,18 @@ env:
     # instead - mass 0.4, tau_m 0.95, asymmetry 0.1 - was worse: 34 / 0 / 0 %; a smoother
     # reward, action_rate 0.2, body_rate 0.1, the same: 46 / 4 / 0 %.)
     history_steps: 3
+    # The accelerometer (minus the non-gravitational force per mass, body frame): it feels a
+    # gust's force and the thrust per mass before the position moves. Measured (with the
+    # tau_m / latency ranges below): mass x wind 58 -> 98-100 %, nominal 2.8 -> 1.5-1.7 cm.
+    accelerometer: true
+  reward:
+    # A stronger body-rate penalty (0.05 in hover.yaml): without it the policy turns
+    # aggressive late in training and flips the slow-motor, delayed vehicle in the first 1-3 s
+    # (tau x latency 94 % at 7M, 68 % at 14M); with it the tau_m x2 / 2-step cell stays at
+    # 98 % at 14-20M. Slower start (0 % at 4M), hence 24M steps. (Tried and worse: attitude 0.5
+    # never learned; action_rate 0.2 + body_rate 0.1 cost gust rejection, mass x wind 58-68 %;
+    # crash 100 learns faster but the corner decays to 48 %; with body_rate 0.2 it diverged.)
+    body_rate: 0.2
   wind:
     enabled: true
     model: ou                 # OU gusts, std 1 m/s, 1 s (the grid's "gusty wind")
@@ -33,12 +45,14 @@ env:
     # otherwise be the edge of the training distribution.
     mass: 0.35                # x0.65 .. x1.35 (grid 0.7 .. 1.3)
     inertia: 0.2
-    tau_motor: 0.9            # x0.1 .. x1.9 (grid 0.5 .. 2: x2 is a slight extrapolation)
+    # One-sided: x0.4 .. x3 (grid 0.5 .. 2). With x0.1 .. x1.9 the tau_m x2 / 2-step cell was
+    # 0 %; x0.4 .. x2.6 with up to 3 steps of delay: 40 %; x0.4 .. x3: 68-94 %.
+    tau_motor: [0.4, 3.0]
     motor_gain: 0.05
     drag: 0.3
     motor_asymmetry: 0.03     # each rotor's k_f x(1 +/- 0.03)
     com_offset_m: 0.005
-    action_latency_steps: 2   # 0, 1 or 2 control steps of actuation delay
+    action_latency_steps: 3   # 0 .. 3 control steps of actuation delay (grid 0 .. 2)
     wind_speed_m_s: 2.5       # mean wind 2 +/- 2.5 m/s, clipped at 0 (grid 0, 2, 4)
 ppo:
   learning_rate: lin_5.0e-4
@@ -57,12 +71,12 @@ ppo:
     log_std_init: -1.0
 train:
   num_envs: 128
-  total_timesteps: 6000000
+  total_timesteps: 24000000
   seed: 0
   normalize_obs: true
   normalize_reward: true
-  eval_freq: 500000
+  eval_freq: 2000000
   eval_episodes: 100
-  checkpoint_freq: 1000000
+  checkpoint_freq: 2000000
   torch_threads: 1
   run_root: runs
