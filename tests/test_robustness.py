@@ -362,3 +362,20 @@ def test_history_term_holds_the_rotors_and_actions_of_the_previous_steps(n):
         block = now[:, 8 * (k - 1) : 8 * k]
         np.testing.assert_array_equal(block[:, :4], obs[-1 - k][:, sl["rotors"]])
         np.testing.assert_array_equal(block[:, 4:], obs[-1 - k][:, sl["prev_action"]])
+
+
+def test_packaged_robust_config_builds_its_training_env():
+    from quadgym.training import load_train_config
+
+    cfg = load_train_config("hover_robust_ppo")
+    env = QuadVectorEnv(16, config=cfg.env)
+    obs, _ = env.reset(seed=0)
+    names = env.observation_layout.names
+    assert names[-3:] == ["acc_x", "acc_y", "acc_z"] and "int_x" in names and "h3_a4" in names
+    assert cfg.env.randomization.tau_motor == (0.4, 3.0)
+    p = QuadrotorParams.default()
+    tau = env.task_state.randomized["tau_motor_s"] / p.tau_motor_s
+    assert np.all((tau >= 0.4) & (tau <= 3.0)) and set(env.task_state.action_delay) <= {0, 1, 2, 3}
+    for _ in range(5):
+        obs, *_ = env.step(np.zeros((16, 4)))
+    assert obs.shape == (16, len(names)) and np.all(np.isfinite(obs))
