@@ -28,6 +28,7 @@ from quadgym.tasks.core import norm3, rotation_rows, velocity_world
 from quadgym.tasks.observation import (
     ObservationLayout,
     ObsInputs,
+    integrate_error,
     noise_std,
     observation_components,
 )
@@ -306,13 +307,8 @@ class Task:
             index = P.advance(index, reached, self.num_targets)
         err_int = s.err_integral
         if err_int is not None:  # clipped integral of the error to the target flown toward
-            o = self.cfg.observation
-            lim, e = o.error_integral_limit_m_s, [x[S.X] - tgt[0], x[S.Y] - tgt[1], x[S.Z] - tgt[2]]
-            if o.error_integral_radius_m > 0:  # conditional integration (bool factor: 1 or 0)
-                inside = dist < o.error_integral_radius_m
-                e = [ei * inside for ei in e]
-            err_int = P.rows([m.minimum(m.maximum(i + self.dt * ei, -lim), lim)
-                              for i, ei in zip(err_int, e)])  # fmt: skip
+            err = [x[S.X] - tgt[0], x[S.Y] - tgt[1], x[S.Z] - tgt[2]]
+            err_int = P.rows(integrate_error(err_int, err, dist, self.cfg.observation, self.dt, m))
         history = s.history
         if history is not None:  # the step before this one: its rotors and its previous action
             history = P.push(history, [*self._rotor_entries(s.x), *s.prev_action])

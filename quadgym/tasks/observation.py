@@ -285,6 +285,16 @@ def observation_components(layout: ObservationLayout, inputs: ObsInputs) -> list
     return out
 
 
+def integrate_error(integral: list, err: list, dist, cfg, dt: float, m) -> list:
+    """One step of the ``err_integral`` term (components): ``clip(I + dt e, +-limit)``, with
+    ``e`` counted only while ``dist < error_integral_radius_m`` when that is > 0."""
+    lim, radius = cfg.error_integral_limit_m_s, cfg.error_integral_radius_m
+    if radius > 0:  # conditional integration (a bool factor: 1 or 0)
+        inside = dist < radius
+        err = [e * inside for e in err]
+    return [m.minimum(m.maximum(i + dt * e, -lim), lim) for i, e in zip(integral, err)]
+
+
 def noise_std(noise: dict, layout: ObservationLayout) -> list | None:
     """Per-entry noise std of ``observation.noise_std`` ({term: std}); None when all zero."""
     unknown = sorted(set(noise) - set(layout.slices))
