@@ -8,6 +8,7 @@ import warnings
 
 import numpy as np
 import pytest
+from fused_step import check_fused_step
 
 from quadgym.controllers.lqr import LQRController
 from quadgym.dynamics import state as S
@@ -426,8 +427,6 @@ def test_reward_config_defaults_are_the_shipped_hover_weights():
 
 
 def test_fused_step_equals_the_pure_functions_and_the_float_path():
-    from quadgym.tasks.paths import pack, unpack
-
     noisy = {"wind": {"enabled": True}, "observation": {"imu": True},
              "randomization": {"mass": 0.1},
              "waypoint": {"radius_m": 1.5, "waypoints": [[0.2, 0, 0], [2, 2, 0]]}}  # fmt: skip
@@ -435,20 +434,11 @@ def test_fused_step_equals_the_pure_functions_and_the_float_path():
     env.reset(seed=3)
     core, state = env.task_core, env.task_state
     a = np.array([[0.3], [-0.2], [0.1], [0.4]])
-    fused = core.step(state, a, np.random.default_rng(7))
-    nxt = core.transition(state, a, np.random.default_rng(7))
-    np.testing.assert_array_equal(core.observation(nxt), fused.observation)
-    np.testing.assert_array_equal(core.reward(state, a, nxt), fused.reward)
-    np.testing.assert_array_equal(core.terminal(nxt), fused.code)
+    fields = ("x", "targets", "target_index", "steps", "gust", "disturbance", "attitude_est")
+    fused, nxt = check_fused_step(core, state, a, fields)
     assert not core.info(nxt)["_reason"].any()  # still flying: no env ended
     at_limit = nxt._replace(steps=np.full(1, core.max_steps))
     assert list(core.info(at_limit)["reason"]) == ["time_limit"]
-    scalar = core.step_scalar(unpack(state), a[:, 0].tolist(), np.random.default_rng(7))
-    np.testing.assert_array_equal(scalar.observation, fused.observation)
-    assert scalar.reward == fused.reward[0] and scalar.code == fused.code[0]
-    packed = pack(scalar.state)
-    for name in ("x", "targets", "target_index", "steps", "gust", "disturbance", "attitude_est"):
-        np.testing.assert_array_equal(getattr(packed, name), getattr(fused.state, name))
     assert fused.state.target_index[0] == 1  # a waypoint was reached in that step
     assert state.target_index[0] == 0  # and the input state was not modified
 

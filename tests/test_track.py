@@ -8,6 +8,7 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
+from fused_step import check_fused_step
 from gymnasium.utils.env_checker import check_env
 
 import quadgym  # noqa: F401 (registers the ids)
@@ -19,7 +20,6 @@ from quadgym.evaluation.baselines import make_controller_agents
 from quadgym.evaluation.metrics import evaluate_trajectories, tracking_errors
 from quadgym.evaluation.rollout import _world_velocity, compare
 from quadgym.tasks.config import load_task_config
-from quadgym.tasks.paths import pack, unpack
 from quadgym.tasks.reference import evaluate, sample_reference
 from quadgym.tasks.track import unpack_reference
 
@@ -100,17 +100,8 @@ def test_fused_step_equals_the_pure_functions_and_the_float_path(mode):
     core, state = env.task_core, env.task_state
     state = state._replace(steps=np.full(1, core.transient_steps))  # the step counts to the RMS
     a = np.array([[0.3], [-0.2], [0.1], [0.4]])
-    fused = core.step(state, a, np.random.default_rng(7))
-    nxt = core.transition(state, a, np.random.default_rng(7))
-    np.testing.assert_array_equal(core.observation(nxt), fused.observation)
-    np.testing.assert_array_equal(core.reward(state, a, nxt), fused.reward)
-    np.testing.assert_array_equal(core.terminal(nxt), fused.code)
-    scalar = core.step_scalar(unpack(state), a[:, 0].tolist(), np.random.default_rng(7))
-    np.testing.assert_array_equal(scalar.observation, fused.observation)
-    assert scalar.reward == fused.reward[0] and scalar.code == fused.code[0]
-    packed = pack(scalar.state)
-    for name in ("x", "targets", "steps", "reference", "track_stats", "gust"):
-        np.testing.assert_array_equal(getattr(packed, name), getattr(fused.state, name))
+    fields = ("x", "targets", "steps", "reference", "track_stats", "gust")
+    fused, _ = check_fused_step(core, state, a, fields)
     assert fused.state.track_stats[0, 0] == pytest.approx(fused.state.distance_m[0] ** 2)
 
 
