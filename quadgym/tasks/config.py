@@ -157,11 +157,9 @@ class ObservationConfig:
 Factor = float | tuple[float, float]
 
 
-def factor_range(value: Factor) -> tuple[float, float] | None:
-    """A randomized factor as ``(low, high)`` (``frac``: ``(1 - frac, 1 + frac)``); None: off."""
-    if isinstance(value, tuple):
-        return value
-    return (1.0 - value, 1.0 + value) if value > 0 else None
+def randomizes(value: Factor | int) -> bool:
+    """Whether a ``randomization`` value is on: a factor range, or a fraction/width > 0."""
+    return isinstance(value, tuple) or value > 0
 
 
 @dataclass(frozen=True)
@@ -205,7 +203,7 @@ class RandomizationConfig:
     @property
     def enabled(self) -> bool:
         """True when any key randomizes something."""
-        return any(isinstance(v, tuple) or v > 0 for v in vars(self).values())
+        return any(randomizes(v) for v in vars(self).values())
 
 
 MAX_LATENCY_STEPS = 10

@@ -18,7 +18,7 @@ import numpy as np
 
 from quadgym.dynamics import QuadrotorParams
 from quadgym.dynamics.model import Coefficients
-from quadgym.tasks.config import factor_range
+from quadgym.tasks.config import randomizes
 
 RANDOMIZED: dict[str, tuple[str, ...]] = {
     "mass": ("mass_kg",),
@@ -44,12 +44,12 @@ def sample_parameters(rng: np.random.Generator, n: int, cfg, plant: QuadrotorPar
     out = {}
     for key, fields in RANDOMIZED.items():
         value = getattr(cfg, key)
+        if not randomizes(value):
+            continue
         if isinstance(value, tuple):
             scale = rng.uniform(value[0], value[1], size=n)
-        elif value > 0:
+        else:  # the fraction form draws as it always did, so old seeds keep their vehicles
             scale = 1.0 + value * rng.uniform(-1.0, 1.0, size=n)
-        else:
-            continue
         for name in fields:
             out[name] = getattr(plant, name) * scale
     return out
@@ -60,9 +60,7 @@ def active(task_cfg) -> bool:
     a = task_cfg.asymmetry
     r = task_cfg.randomization
     return (
-        any(factor_range(getattr(r, k)) is not None for k in RANDOMIZED)
-        or r.motor_asymmetry > 0
-        or r.com_offset_m > 0
+        any(randomizes(getattr(r, k)) for k in (*RANDOMIZED, "motor_asymmetry", "com_offset_m"))
         or a.motor != 0
         or a.com_x_m != 0
         or a.com_y_m != 0
