@@ -110,3 +110,13 @@ def scatter(state: TaskState, idx: np.ndarray, fresh: TaskState) -> dict:
         randomized[name] = arr
     out["randomized"] = randomized
     return out
+
+
+def structure(state: TaskState) -> dict:
+    """What a state keeps, without the env axis: array field -> shape (None = feature off),
+    plus ``randomized`` -> the randomized vehicle fields. Two tasks with equal structures can
+    take each other's states (:meth:`quadgym.envs.QuadVectorEnv.set_task_config`)."""
+    out = {name: None if (a := getattr(state, name)) is None else a.shape[:-1]
+           for name in ARRAY_FIELDS}  # fmt: skip
+    out["randomized"] = sorted(state.randomized)
+    return out

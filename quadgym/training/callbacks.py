@@ -155,6 +155,33 @@ class PeriodicCheckpoint(BaseCallback):
         return True
 
 
+class Curriculum(BaseCallback):
+    """Keeps the training env on the curriculum stage of the total step count: switches it
+    (``set_task_config``) at the first step at or after a stage's ``until_timesteps``.
+
+    Args:
+        cfg: the TrainConfig (its ``curriculum``, ``stage_at`` and ``env_at``).
+        log: called with a line at each switch.
+    """
+
+    def __init__(self, cfg, log) -> None:
+        super().__init__()
+        self.cfg, self.log, self.stage = cfg, log, 0
+
+    def _on_training_start(self) -> None:
+        self.stage = self.cfg.stage_at(self.model.num_timesteps)  # the env starts in it
+
+    def _on_step(self) -> bool:
+        stage = self.cfg.stage_at(self.num_timesteps)
+        if stage != self.stage:
+            self.training_env.env_method("set_task_config", self.cfg.env_at(self.num_timesteps))
+            last = stage == len(self.cfg.curriculum)
+            self.log(f"curriculum: from {self.num_timesteps} steps, "
+                     + ("the task itself (env)" if last else f"stage {stage}"))  # fmt: skip
+            self.stage = stage
+        return True
+
+
 class StopWhen(BaseCallback):
     """Stop ``learn`` cleanly (after the current step) once ``requested()`` is true."""
 
@@ -168,6 +195,7 @@ class StopWhen(BaseCallback):
 
 __all__ = [
     "ROW_KEYS",
+    "Curriculum",
     "PeriodicCheckpoint",
     "PeriodicEval",
     "StopWhen",

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from quadgym.config import atomic_write_text, dump_yaml
+from quadgym.config import atomic_write_text, dump_yaml, to_dict
 from quadgym.training.rundir import (
     RunDirError,
     RunLock,
@@ -93,14 +93,19 @@ class StopSignals:
             signal.signal(sig, old)
 
 
-def make_vec_env(cfg: TrainConfig, num_envs: int, seed: int, training: bool = True):
-    """``SB3VecEnv`` -> ``VecMonitor`` -> ``VecNormalize`` (eval: frozen stats, raw reward)."""
+def make_vec_env(cfg: TrainConfig, num_envs: int, seed: int, training: bool = True,
+                 timesteps: int = 0):  # fmt: skip
+    """``SB3VecEnv`` -> ``VecMonitor`` -> ``VecNormalize`` (eval: frozen stats, raw reward).
+
+    A training env starts on the curriculum stage of ``timesteps``; an eval env flies ``env``.
+    """
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from quadgym.envs.sb3 import SB3VecEnv
 
     t = cfg.train
-    venv = SB3VecEnv(num_envs=num_envs, task=cfg.env.task, config=cfg.env)
+    task_cfg = cfg.env_at(timesteps) if training else cfg.env
+    venv = SB3VecEnv(num_envs=num_envs, task=cfg.env.task, config=task_cfg)
     venv.seed(seed)
     venv = VecMonitor(venv, info_keywords=("is_success", "final_distance_m"))
     return VecNormalize(venv, training=training, norm_obs=t.normalize_obs,
@@ -296,11 +301,16 @@ def _set_up(cfg: TrainConfig, run_dir, resume: bool, log, allow_missing_vn: bool
             run.model = _load_model(cfg, run.point, train_env, run_dir, allow_missing_vn)
             run.best = _best_so_far(run_dir, run.prev, cfg, eval_env, log)
             log(f"resuming {run_dir} from {run.point.model.name} at {run.start} steps")
+            if cfg.stage_at(run.start) != 0:  # built on stage 0, before any reset
+                train_env.env_method("set_task_config", cfg.env_at(run.start))
         else:
             tb = str(run_dir / "tb") if t.tensorboard else None
             run.model = PPO(env=train_env, tensorboard_log=tb, seed=t.seed, device=t.device,
                             verbose=t.verbose, **cfg.ppo.to_sb3())  # fmt: skip
-        text, path = dump_yaml(cfg), run_dir / "config.yaml"
+        data = to_dict(cfg)
+        if not data["curriculum"]:  # written only when there is one
+            del data["curriculum"]
+        text, path = dump_yaml(data), run_dir / "config.yaml"
         if not (path.is_file() and path.read_text() == text):  # a no-op resume keeps it
             atomic_write_text(path, text)
     except BaseException:
@@ -331,6 +341,8 @@ def _learn(cfg, run: _Run, t0: float, signals, log, extra_callbacks, on_eval, pr
         callbacks.append(eval_cb)
     if t.checkpoint_freq > 0:
         callbacks.append(cb.PeriodicCheckpoint(t.checkpoint_freq, run.dir / "checkpoints"))
+    if cfg.curriculum:
+        callbacks.append(cb.Curriculum(cfg, log))
     callbacks.extend(extra_callbacks)
     run.steps0 = run.model.num_timesteps
     if t.total_timesteps <= run.start:
