@@ -14,8 +14,8 @@ cell of each grid and the nominal error, then the first checkpoint meeting the t
 
     python benchmarks/bench_train_robust.py --seed 0
     for s in 0 1 2; do python benchmarks/bench_train_robust.py --seed $s; done
-    # what the README quotes (checkpoints every 4M steps, 50 starts per cell):
-    python benchmarks/bench_train_robust.py --seed 1 --every 4000000 --episodes 50
+    # what the README quotes (checkpoints every 2M steps, 50 starts per cell):
+    python benchmarks/bench_train_robust.py --seed 1 --every 2000000 --episodes 50
 """
 
 from __future__ import annotations

@@ -1,10 +1,11 @@
 # Robust PPO on quadgym/Hover-v0: trained under domain randomization, actuation latency and
 # gusty wind so that one policy holds hover over the robustness grids (docs/robustness.md).
-# Same PPO settings as hover_ppo.yaml; what differs is the training distribution, the
-# observation (error integral, rotor/action history, accelerometer), a body-rate penalty and
-# the budget (24M steps). benchmarks/bench_train_robust.py measures time-to-target (seeds 0-2:
-# README "Robustness"); every choice below was measured against the one before it (seed 0,
-# 14M steps, 50 starts per cell; "mass x wind" / "tau x latency" = the worst cell of each grid).
+# The PPO settings of hover_ppo.yaml except three (ppo / train below: an entropy bonus, 256
+# envs x 32 steps, 30M steps); what else differs is the training distribution, the observation
+# (error integral, rotor/action history, accelerometer) and a body-rate penalty.
+# benchmarks/bench_train_robust.py measures time-to-target (seeds 0-2: README "Robustness");
+# every choice below was measured against the one before it (50 starts per cell; "mass x
+# wind" / "tau x latency" = the worst cell of each target grid).
 env:
   task: hover
   action_mode: rotor
@@ -30,9 +31,11 @@ env:
     # A stronger body-rate penalty (0.05 in hover.yaml): without it the policy turns
     # aggressive late in training and flips the slow-motor, delayed vehicle in the first 1-3 s
     # (tau x latency 94 % at 7M, 68 % at 14M); with it the tau_m x2 / 2-step cell stays at
-    # 98 % at 14-20M. Slower start (0 % at 4M), hence 24M steps. (Tried and worse: attitude 0.5
+    # 98 % at 14-20M. Slower start (0 % at 4M). (Tried and worse: attitude 0.5
     # never learned; action_rate 0.2 + body_rate 0.1 cost gust rejection, mass x wind 58-68 %;
-    # crash 100 learns faster but the corner decays to 48 %; with body_rate 0.2 it diverged.)
+    # crash 100 learns faster but the corner decays to 48 %; with body_rate 0.2 it diverged;
+    # a curriculum, 0.05 until 6M steps then 0.2: the corner decayed to 24-68 % by 24M; 0.3
+    # (no entropy bonus): nominal 3 cm.)
     body_rate: 0.2
   wind:
     enabled: true
@@ -46,7 +49,8 @@ env:
     mass: 0.35                # x0.65 .. x1.35 (grid 0.7 .. 1.3)
     inertia: 0.2
     # One-sided: x0.4 .. x3 (grid 0.5 .. 2). With x0.1 .. x1.9 the tau_m x2 / 2-step cell was
-    # 0 %; x0.4 .. x2.6 with up to 3 steps of delay: 40 %; x0.4 .. x3: 68-94 %.
+    # 0 %; x0.4 .. x2.6 with up to 3 steps of delay: 40 %; x0.4 .. x3: 68-94 %; x0.4 .. x3.5
+    # with the entropy bonus 0.005 (seed 1): 64-78 %, worse than x3.
     tau_motor: [0.4, 3.0]
     motor_gain: 0.05
     drag: 0.3
@@ -56,13 +60,17 @@ env:
     wind_speed_m_s: 2.5       # mean wind 2 +/- 2.5 m/s, clipped at 0 (grid 0, 2, 4)
 ppo:
   learning_rate: lin_5.0e-4
-  n_steps: 64
+  n_steps: 32                 # x 256 envs = 8192 transitions per update, as in hover_ppo.yaml
   batch_size: 2048
   n_epochs: 5
   gamma: 0.99
   gae_lambda: 0.98
   clip_range: 0.2
-  ent_coef: 0.0
+  # The entropy bonus is what made seeds 1 and 2 meet the targets: with 0.0 the action std fell
+  # from 0.37 to 0.025 by 28M steps and the slow-motor, delayed corner decayed late in training
+  # (seed 1, tau x latency 98 % at 12M -> 64 % at 28M); with 0.005 it held at 92-94 %; with
+  # 0.01 at 94-100 % from 12M on, mass x wind 100 % and nominal 1.1-1.6 cm from 14M (seed 1).
+  ent_coef: 0.01
   vf_coef: 0.5
   max_grad_norm: 0.5
   policy_kwargs:
@@ -70,8 +78,10 @@ ppo:
     activation_fn: tanh
     log_std_init: -1.0
 train:
-  num_envs: 128
-  total_timesteps: 24000000
+  # 256 envs x 32 steps instead of 128 x 64: 1.25x the steps per second (half the policy and
+  # env calls per step) and, seeds 1 and 2, flying at 8M steps instead of 12M.
+  num_envs: 256
+  total_timesteps: 30000000   # ~10 min on one core; the targets are met from 14M (bench)
   seed: 0
   normalize_obs: true
   normalize_reward: true
