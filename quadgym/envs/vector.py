@@ -22,7 +22,8 @@ from quadgym.tasks import get_task
 from quadgym.tasks.config import load_task_config, resolve_vehicle
 from quadgym.tasks.paths import FLYING, pack, unpack
 from quadgym.tasks.randomization import coefficients
-from quadgym.tasks.state import TaskState, scatter, structure
+from quadgym.tasks.state import TaskState, scatter
+from quadgym.tasks.switch import check_switch
 
 _AUTORESET = {m.value.lower(): m for m in AutoresetMode} | {
     "next_step": AutoresetMode.NEXT_STEP, "same_step": AutoresetMode.SAME_STEP,
@@ -51,33 +52,6 @@ def _step_limit(config_steps: int, max_episode_steps) -> int:
     if not (isinstance(max_episode_steps, (int, np.integer)) and max_episode_steps >= 1):
         raise ValueError(f"max_episode_steps must be an integer >= 1, got {max_episode_steps!r}")
     return min(config_steps, int(max_episode_steps))
-
-
-def _named_changes(what: str, old: Sequence[str], new: Sequence[str]) -> str:
-    gone, added = [n for n in old if n not in new], [n for n in new if n not in old]
-    parts = [*([f"without {gone}"] if gone else []), *([f"with {added}"] if added else [])]
-    return f"{what}: {', '.join(parts) if parts else 'reordered'}"
-
-
-def interface_changes(old, new) -> list[str]:
-    """What differs between two task cores (:class:`quadgym.tasks.base.Task`) that an env
-    cannot change in place: task, control rate, action mode, vehicle, observation terms and
-    bounds, and the structure of the task state. Empty: they can swap."""
-    a, b = old.cfg, new.cfg
-    diffs = [f"{key}: {getattr(a, key)!r} -> {getattr(b, key)!r}"
-             for key in ("task", "control_hz", "action_mode", "vehicle")
-             if getattr(a, key) != getattr(b, key)]  # fmt: skip
-    if old.layout.names != new.layout.names:
-        diffs.append(_named_changes("observation terms", old.layout.names, new.layout.names))
-    elif not (np.array_equal(old.layout.low, new.layout.low)
-              and np.array_equal(old.layout.high, new.layout.high)):  # fmt: skip
-        diffs.append("observation bounds differ")
-    if diffs:
-        return diffs
-    sa = structure(old.initial(np.random.default_rng(0), 1))
-    sb = structure(new.initial(np.random.default_rng(0), 1))
-    return [_named_changes("randomized vehicle fields", sa[k], sb[k]) if k == "randomized"
-            else f"state {k}: {sa[k]!r} -> {sb[k]!r}" for k in sa if sa[k] != sb[k]]  # fmt: skip
 
 
 class QuadVectorEnv(gym.vector.VectorEnv):
@@ -223,13 +197,7 @@ class QuadVectorEnv(gym.vector.VectorEnv):
         """
         cfg = load_task_config(self.cfg.task, self.cfg if config is None else config, **overrides)
         core = get_task(cfg.task)(cfg, self.params, self.plant)
-        diffs = interface_changes(self.task_core, core)
-        if diffs:
-            raise ValueError(
-                "set_task_config may change values, not what the env keeps or shows (switch "
-                "features on in every stage, e.g. a small randomization instead of none): "
-                + "; ".join(diffs)
-            )
+        check_switch(self.task_core, core)  # before anything changes
         self.cfg, self.task_core, self.dynamics = cfg, core, core.dynamics
         self.max_steps = _step_limit(cfg.max_steps, self._max_episode_steps)
 

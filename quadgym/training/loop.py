@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import os
 import signal
-import threading
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -44,6 +43,7 @@ from quadgym.training.rundir import (
     write_json,
 )
 from quadgym.training.settings import TrainConfig
+from quadgym.training.signals import Interrupted, StopSignals
 
 
 @dataclass
@@ -54,43 +54,6 @@ class TrainResult:
     summary: dict[str, Any]
     model: Any = None
     history: list[dict[str, Any]] = field(default_factory=list)
-
-
-class Interrupted(KeyboardInterrupt):
-    """SIGINT or SIGTERM before training started; ``signum`` says which."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signal.Signals(signum).name)
-        self.signum = signum
-
-
-class StopSignals:
-    """SIGINT/SIGTERM while a run is open: raise during set-up, request a stop while learning,
-    only record while the final files are written. A no-op outside the main thread."""
-
-    def __init__(self, log) -> None:
-        self.log, self.phase, self.received = log, "setup", None
-        self._old: dict[int, Any] = {}
-
-    def _handle(self, signum, _frame) -> None:
-        if self.phase == "setup":
-            raise Interrupted(signum)
-        if self.received is None:
-            self.received = signum
-            if self.phase == "learn":
-                self.log(f"\n{signal.Signals(signum).name}: stopping after this step and saving")
-        elif self.phase == "learn" and signum == signal.SIGINT:
-            raise Interrupted(signum)  # a second Ctrl-C: stop now (the model is still saved)
-
-    def __enter__(self) -> StopSignals:
-        if threading.current_thread() is threading.main_thread():
-            for sig in (signal.SIGINT, signal.SIGTERM):
-                self._old[sig] = signal.signal(sig, self._handle)
-        return self
-
-    def __exit__(self, *exc) -> None:
-        for sig, old in self._old.items():
-            signal.signal(sig, old)
 
 
 def make_vec_env(cfg: TrainConfig, num_envs: int, seed: int, training: bool = True,

@@ -20,7 +20,7 @@ import dataclasses
 import math
 import os
 import re
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -34,6 +34,8 @@ from quadgym.config import (
 )
 from quadgym.dynamics import QuadrotorParams
 from quadgym.tasks.config import TaskConfig
+from quadgym.training import curriculum
+from quadgym.training.curriculum import CurriculumStage
 
 DEFAULT_CONFIG = "hover_ppo"
 ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu", "gelu", "silu")
@@ -269,16 +271,6 @@ class TrainSettings:
 
 
 @dataclass(frozen=True)
-class CurriculumStage:
-    """Until ``until_timesteps`` total steps (and from the previous stage's), the training env
-    is the run's ``env`` with the TaskConfig fields ``env`` merged on (sub-sections as
-    mappings, e.g. ``{reward: {body_rate: 0.05}}``). Evaluation always flies ``env`` itself."""
-
-    until_timesteps: int
-    env: dict[str, Any] = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
 class TrainConfig:
     """A whole training run: ``env`` (the task), ``ppo`` (the algorithm), ``train`` (the rest),
     ``curriculum`` (stages of the training env before ``env``, in increasing
@@ -291,17 +283,11 @@ class TrainConfig:
 
     def stage_at(self, timesteps: int) -> int:
         """Index of the curriculum stage in force at ``timesteps`` (``len(curriculum)``: env)."""
-        return next((i for i, st in enumerate(self.curriculum) if timesteps < st.until_timesteps),
-                    len(self.curriculum))  # fmt: skip
+        return curriculum.stage_at(self.curriculum, timesteps)
 
     def env_at(self, timesteps: int) -> TaskConfig:
         """The training env's task config at ``timesteps`` total steps."""
-        i = self.stage_at(timesteps)
-        if i == len(self.curriculum):
-            return self.env
-        from quadgym.envs import load_task_config
-
-        return load_task_config(self.env.task, self.env, **self.curriculum[i].env)
+        return curriculum.env_at(self.env, self.curriculum, timesteps)
 
     def __post_init__(self) -> None:
         rollout = self.ppo.n_steps * self.train.num_envs
@@ -370,47 +356,9 @@ def build_train_config(data: Mapping[str, Any]) -> TrainConfig:
     ppo = from_dict(PPOConfig, data.get("ppo") or {}, prefix="ppo")
     settings = from_dict(TrainSettings, data.get("train") or {}, prefix="train")
     cfg = TrainConfig(env=env, ppo=ppo, train=settings,
-                      curriculum=_stages(data.get("curriculum")))  # fmt: skip
-    _check_curriculum(cfg)
+                      curriculum=curriculum.parse_stages(data.get("curriculum")))  # fmt: skip
+    curriculum.check_stages(cfg.env, cfg.curriculum)
     return cfg
-
-
-def _stages(raw: Any) -> tuple[CurriculumStage, ...]:
-    form = "a list of {until_timesteps: N, env: {TaskConfig fields}}"
-    if raw is None:
-        return ()
-    if isinstance(raw, (str, Mapping)) or not isinstance(raw, Sequence):
-        raise ConfigError(f"curriculum: expected {form}, got {raw!r}")
-    for i, stage in enumerate(raw):
-        if not isinstance(stage, Mapping):
-            raise ConfigError(f"curriculum[{i}]: expected {form[10:]}, got {stage!r}")
-    return tuple(from_dict(CurriculumStage, st, f"curriculum[{i}]") for i, st in enumerate(raw))
-
-
-def _check_curriculum(cfg: TrainConfig) -> None:
-    """Stages in increasing order, each a valid task config the env can switch to and from."""
-    if not cfg.curriculum:
-        return
-    from quadgym.envs import QuadVectorEnv
-
-    env = QuadVectorEnv(1, task=cfg.env.task, config=cfg.env)
-    prev = 0
-    for i, stage in enumerate(cfg.curriculum):
-        key = f"curriculum[{i}]"
-        allowed = f"above curriculum[{i - 1}].until_timesteps ({prev})" if i else "an integer >= 1"
-        _check(stage.until_timesteps > prev, f"{key}.until_timesteps", allowed,
-               stage.until_timesteps)  # fmt: skip
-        prev = stage.until_timesteps
-        if "task" in stage.env:
-            raise ConfigError(f"{key}.env.task: a stage keeps the run's task ({cfg.env.task!r})")
-        try:
-            env.set_task_config(cfg.env, **stage.env)
-        except ConfigError as exc:  # "env.reward.x: ..." -> "curriculum[0].env.reward.x: ..."
-            msg = str(_env_error(exc))
-            raise ConfigError(msg.replace("'env.", f"'{key}.env.", 1) if msg.startswith("unknown")
-                              else f"{key}.{msg}") from None  # fmt: skip
-        except (TypeError, ValueError) as exc:
-            raise ConfigError(f"{key}.env: {exc}") from None
 
 
 def load_train_config(
