@@ -15,6 +15,7 @@ encoded with imageio's ffmpeg writer (H.264, yuv420p: plays in browsers and comm
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 from collections.abc import Sequence
@@ -205,6 +206,42 @@ def _check_options(fps, panel_px) -> tuple[float, int, int]:
     return fps, width, height
 
 
+def _figure(trajs: Sequence[Trajectories], width: int, height: int):
+    """``(canvas, panels, header)``: one panel per agent side by side, a title line above."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    n = len(trajs)
+    fig = Figure(figsize=(n * width / 100.0, height / 100.0), dpi=100)
+    canvas = FigureCanvasAgg(fig)
+    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.9, wspace=0.0)
+    panels = [_Panel(fig, i, n, t.agent) for i, t in enumerate(trajs)]
+    return canvas, panels, fig.text(0.5, 0.97, "", ha="center", va="top", fontsize=9)
+
+
+@contextlib.contextmanager
+def _atomic_mp4(path: Path, fps: float):
+    """Yields ``append(frame)`` of an H.264 MP4 written to a temp file beside ``path`` and
+    renamed onto it when the block ends without error (else removed)."""
+    import imageio.v2 as imageio
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".mp4", dir=path.parent)
+    os.close(fd)
+    try:
+        writer = imageio.get_writer(
+            tmp, format="FFMPEG", mode="I", fps=fps, codec="libx264", pixelformat="yuv420p",
+            macro_block_size=8, ffmpeg_log_level="error",
+            output_params=["-movflags", "+faststart"],
+        )  # fmt: skip
+        with writer:
+            yield writer.append_data
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
 def write_comparison_video(
     trajs: Sequence[Trajectories],
     path: str | os.PathLike,
@@ -227,10 +264,6 @@ def write_comparison_video(
         arm_length_m: arm length drawn (default the packaged vehicle's); drawn at least 1/12
             of the view so the vehicle stays visible.
     """
-    import imageio.v2 as imageio
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     path = Path(path)
     _check(trajs, episodes, path)
     fps, width, height = _check_options(fps, panel_px)
@@ -240,32 +273,12 @@ def write_comparison_video(
         arm_length_m = QuadrotorParams.default().arm_length_m
     stride = max(1, round(1.0 / (trajs[0].dt * fps)))
     hold = max(0, round(hold_s * fps))
-
     n = len(trajs)
-    fig = Figure(figsize=(n * width / 100.0, height / 100.0), dpi=100)
-    canvas = FigureCanvasAgg(fig)
-    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.9, wspace=0.0)
-    panels = [_Panel(fig, i, n, t.agent) for i, t in enumerate(trajs)]
-    header = fig.text(0.5, 0.97, "", ha="center", va="top", fontsize=9)
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".mp4", dir=path.parent)
-    os.close(fd)
+    canvas, panels, header = _figure(trajs, width, height)
     frames = 0
-    try:
-        writer = imageio.get_writer(
-            tmp, format="FFMPEG", mode="I", fps=fps, codec="libx264", pixelformat="yuv420p",
-            macro_block_size=8, ffmpeg_log_level="error",
-            output_params=["-movflags", "+faststart"],
-        )  # fmt: skip
-        with writer:
-            for ep in range(episodes):
-                header.set_text(f"episode {ep + 1}/{episodes} (same seeded start for all)")
-                frames += _draw_episode(canvas, panels, trajs, ep, stride, hold, arm_length_m,
-                                        writer.append_data)  # fmt: skip
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    with _atomic_mp4(path, fps) as append:
+        for ep in range(episodes):
+            header.set_text(f"episode {ep + 1}/{episodes} (same seeded start for all)")
+            frames += _draw_episode(canvas, panels, trajs, ep, stride, hold, arm_length_m, append)
     return VideoResult(path, frames, fps, n * width, height, episodes,
                        tuple(t.agent for t in trajs))  # fmt: skip
