@@ -11,7 +11,6 @@ env (same numbers, computed once). Tasks differ in a few hooks (``sample_targets
 
 from __future__ import annotations
 
-import math
 from types import SimpleNamespace
 from typing import NamedTuple
 
@@ -21,7 +20,7 @@ from quadgym.disturbances import wind
 from quadgym.dynamics import QuadrotorDynamics, QuadrotorParams
 from quadgym.dynamics import state as S
 from quadgym.sensors import imu
-from quadgym.tasks import randomization
+from quadgym.tasks import randomization, rewards
 from quadgym.tasks.actions import build_action_mode
 from quadgym.tasks.config import TaskConfig
 from quadgym.tasks.core import norm3, rotation_rows, velocity_world
@@ -35,7 +34,6 @@ from quadgym.tasks.observation import (
 from quadgym.tasks.paths import FLYING, REASONS, ArrayPath, ScalarPath
 from quadgym.tasks.state import TaskState
 
-_TWO_PI = 2.0 * math.pi
 _REASON_NAMES = np.array(("time_limit", *REASONS[1:]), dtype=object)  # code 0 ends by time
 
 
@@ -334,29 +332,7 @@ class Task:
                       self.num_targets, self.limits)  # fmt: skip
 
     def _reward(self, s: TaskState, a, nxt: TaskState, rot, vel, code, P):
-        """The terms of :class:`~quadgym.tasks.config.RewardConfig` (env docstring "Rewards")."""
-        w, m, x, dist = self.cfg.reward, P.m, nxt.x, nxt.distance_m
-        tilt = m.arccos(m.minimum(m.maximum(rot[8], -1.0), 1.0))
-        yaw_err = (x[S.PSI] + math.pi) % _TWO_PI - math.pi
-        pa = s.prev_action
-        act2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2] + a[3] * a[3]
-        da = [a[i] - pa[i] for i in range(4)]
-        da2 = da[0] * da[0] + da[1] * da[1] + da[2] * da[2] + da[3] * da[3]
-        r = (
-            w.alive
-            - w.position * dist
-            + w.precision * m.exp(dist * (-1.0 / w.precision_scale_m))
-            - w.velocity * norm3(vel, m)
-            - w.attitude * tilt
-            - w.yaw * m.abs(yaw_err)
-            - w.body_rate * norm3([x[S.P], x[S.Q], x[S.R]], m)
-            - w.action * act2
-            - w.action_rate * da2
-        )
-        r = r - w.crash * P.crashed(code)
-        if self.has_waypoints:
-            r = r + w.waypoint * (nxt.target_index - s.target_index)
-        return r
+        return rewards.reward(self.cfg.reward, s, a, nxt, rot, vel, code, P, self.has_waypoints)
 
     def _observe(self, s: TaskState, rot, vel, P):
         if s.obs_queue is not None:

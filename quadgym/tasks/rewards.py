@@ -1,0 +1,45 @@
+"""The reward of a step: the weighted terms of :class:`~quadgym.tasks.config.RewardConfig`
+(env docstring "Rewards"), written once over components (float or ``(N,)`` rows, ``P.m`` =
+``math`` or NumPy) so the N = 1 float path and the array path compute the same numbers.
+"""
+
+from __future__ import annotations
+
+import math
+
+from quadgym.dynamics import state as S
+from quadgym.tasks.config import RewardConfig
+from quadgym.tasks.core import norm3
+
+_TWO_PI = 2.0 * math.pi
+
+
+def reward(w: RewardConfig, s, a, nxt, rot, vel, code, P, waypoints: bool):
+    """Reward of the step ``s`` -> ``nxt`` under action ``a`` (components); ``rot`` the
+    rotation entries and ``vel`` the world velocity of ``nxt``; ``code`` its end code;
+    ``waypoints``: pay ``w.waypoint`` per target reached."""
+    m, x, dist = P.m, nxt.x, nxt.distance_m
+    tilt = m.arccos(m.minimum(m.maximum(rot[8], -1.0), 1.0))
+    yaw_err = (x[S.PSI] + math.pi) % _TWO_PI - math.pi
+    pa = s.prev_action
+    act2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2] + a[3] * a[3]
+    da = [a[i] - pa[i] for i in range(4)]
+    da2 = da[0] * da[0] + da[1] * da[1] + da[2] * da[2] + da[3] * da[3]
+    r = (
+        w.alive
+        - w.position * dist
+        + w.precision * m.exp(dist * (-1.0 / w.precision_scale_m))
+        - w.velocity * norm3(vel, m)
+        - w.attitude * tilt
+        - w.yaw * m.abs(yaw_err)
+        - w.body_rate * norm3([x[S.P], x[S.Q], x[S.R]], m)
+        - w.action * act2
+        - w.action_rate * da2
+    )
+    r = r - w.crash * P.crashed(code)
+    if waypoints:
+        r = r + w.waypoint * (nxt.target_index - s.target_index)
+    return r
+
+
+__all__ = ["reward"]
