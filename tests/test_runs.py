@@ -23,7 +23,7 @@ from quadgym.training import (
     train,
 )
 from quadgym.training.callbacks import score
-from quadgym.training.rundir import check_model_zip
+from quadgym.training.rundir import check_model_zip, find_resume_point
 
 QT = str(Path(sys.executable).with_name("quadgym-train"))
 SETS = ["train.num_envs=4", "ppo.n_steps=32", "ppo.batch_size=32", "ppo.n_epochs=1",
@@ -82,6 +82,32 @@ def test_signal_saves_a_resumable_run_and_exits_128_plus_signal(sig, code, tmp_p
     time.sleep(0.01)
     assert main(["--resume", str(run), "--no-progress"]) == 0
     assert (run / "config.yaml").stat().st_mtime_ns == before
+
+
+def test_sigkill_loses_no_evaluation_row_and_resume_continues_the_curve(tmp_path):
+    # evaluations.json is rewritten at every evaluation: after a SIGKILL the rows of the killed
+    # segment up to the resume point reach summary.json on resume (no gap in the curve).
+    run = tmp_path / "run"
+    proc = spawn(*LONG, "--run-dir", str(run))
+    deadline = time.monotonic() + 120
+    rows = []
+    while len(rows) < 3 or not list((run / "checkpoints").glob("rl_model_*_steps.zip")):
+        assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+        time.sleep(0.05)
+        text = (run / "evaluations.json").read_text() if (run / "evaluations.json").exists() else ""
+        rows = json.loads(text)["evaluations"] if text else []
+    proc.kill()
+    proc.communicate(timeout=30)
+    assert not (run / "summary.json").exists() and not (run / "model.zip").exists()
+    before = json.loads((run / "evaluations.json").read_text())["evaluations"]
+    ckpt = find_resume_point(run).timesteps  # the newest intact save (a checkpoint or best/)
+    assert main(["--resume", str(run), "--total-timesteps", str(ckpt + 512), "--no-progress"]) == 0
+    s = summary(run)
+    steps = [e["timesteps"] for e in s["evaluations"]]
+    kept = [r for r in before if r["timesteps"] <= ckpt]
+    assert kept and s["evaluations"][: len(kept)] == kept  # the killed segment's rows
+    assert steps == sorted(set(steps)) and steps[-1] == ckpt + 512  # no repeats, then resumed
+    assert s["resumed_from_timesteps"] == ckpt
 
 
 def test_lock_refuses_a_second_process_and_a_stale_lock_does_not_block(tmp_path, capsys):

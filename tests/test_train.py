@@ -61,6 +61,7 @@ CONTRACT = [
     "best/best_model.zip",
     "best/vecnormalize.pkl",
     "summary.json",
+    "evaluations.json",
 ]
 
 
@@ -108,6 +109,9 @@ def test_summary_and_config_are_complete(first_run):
     assert [e["timesteps"] for e in s["evaluations"]] == [128, 256]
     assert s["best"] in s["evaluations"]
     assert saved_num_timesteps(first_run / "best" / "best_model.zip") == s["best"]["timesteps"]
+    assert json.loads((first_run / "evaluations.json").read_text()) == {
+        "evaluations": s["evaluations"]
+    }
 
     data = yaml.safe_load((first_run / "config.yaml").read_text())
     assert set(data) == {"env", "ppo", "train"}

@@ -10,7 +10,8 @@ final model, deterministic, ``train.eval_episodes`` episodes on the eval seed: `
 ``std_reward``, ``mean_length``), ``best`` (the evaluation row of ``best/best_model.zip``) and
 ``evaluations`` (one row per periodic evaluation: ``timesteps``, ``wall_time_s``,
 ``success_rate``, ``mean_reward``, ``mean_final_distance_m``, ``median_final_distance_m``), plus
-``task``, ``algo``, ``seed``.
+``task``, ``algo``, ``seed``. ``evaluations.json`` (``{"evaluations": [...]}``) is rewritten
+at every periodic evaluation, so a SIGKILL loses no row; a resume continues it.
 
 Interruptions (``docs/runs.md``): SIGINT and SIGTERM stop training after the current step and
 save like the end of a run; a second SIGINT stops at once (and still saves). Before training
@@ -30,6 +31,7 @@ from typing import Any
 
 from quadgym.config import atomic_write_text, dump_yaml, to_dict
 from quadgym.training.rundir import (
+    EVALUATIONS,
     RunDirError,
     RunLock,
     check_writable,
@@ -169,6 +171,7 @@ class _Run:
     model: Any = None
     point: Any = None  # ResumePoint or None (a fresh start)
     prev: dict[str, Any] = field(default_factory=dict)  # the previous summary.json
+    prev_rows: list[dict[str, Any]] = field(default_factory=list)  # its evaluations <= start
     best: dict[str, Any] | None = None
     steps0: int = 0  # model.num_timesteps when this segment's learn started
     stopped_early: int | None = None  # timesteps at which on_eval asked to stop
@@ -261,6 +264,10 @@ def _set_up(cfg: TrainConfig, run_dir, resume: bool, log, allow_missing_vn: bool
             log(f"{run_dir}: no saved model yet; starting from scratch (removed {removed})")
         if run.point is not None:
             run.prev = read_json(run_dir / "summary.json")
+            # evaluations.json has every row up to the last evaluation, even after a SIGKILL
+            rows = read_json(run_dir / EVALUATIONS).get("evaluations") or run.prev.get(
+                "evaluations", [])  # fmt: skip
+            run.prev_rows = [r for r in rows if r.get("timesteps", 0) <= run.start]
             run.model = _load_model(cfg, run.point, train_env, run_dir, allow_missing_vn)
             run.best = _best_so_far(run_dir, run.prev, cfg, eval_env, log)
             log(f"resuming {run_dir} from {run.point.model.name} at {run.start} steps")
@@ -290,6 +297,7 @@ def _learn(cfg, run: _Run, t0: float, signals, log, extra_callbacks, on_eval, pr
 
     def report(row: dict[str, Any]) -> bool:
         log(_format_eval(row))
+        write_json(run.dir / EVALUATIONS, {"evaluations": run.prev_rows + eval_cb.history})
         if on_eval is not None and on_eval(row) is False:
             run.stopped_early = int(row["timesteps"])
             return False
@@ -336,8 +344,8 @@ def _save(cfg, run: _Run, t0: float, signals, eval_cb, resume: bool, log) -> dic
     if seg_steps > 0 or run.point is None or run.point.model != run.dir / "model.zip":
         cb.save_policy(model, run.dir, "model.zip")
     final = cb.evaluate_policy(model, cfg.env, t.eval_episodes, t.resolved_eval_seed, run.eval_env)
-    history = [r for r in run.prev.get("evaluations", []) if r.get("timesteps", 0) <= run.start]
-    history += eval_cb.history if eval_cb is not None else []
+    history = run.prev_rows + (eval_cb.history if eval_cb is not None else [])
+    write_json(run.dir / EVALUATIONS, {"evaluations": history})
     summary = {
         "task": cfg.env.task, "algo": "ppo", "seed": t.seed,
         "timesteps": int(model.num_timesteps), "total_timesteps": int(t.total_timesteps),

@@ -10,6 +10,7 @@ Layout (a contract with ``quadgym-evaluate``; see ``docs/runs.md``)::
     tb/                  TensorBoard logs (PPO_1/)
     best/                best_model.zip, vecnormalize.pkl and best.json (its evaluation row)
     summary.json         see :mod:`quadgym.training.loop`
+    evaluations.json     every periodic evaluation row so far (rewritten at each one)
 
 A directory *holds a run* once it has a saved model (``model.zip``, a checkpoint or
 ``best/best_model.zip``); one without
@@ -38,6 +39,7 @@ import numpy as np
 from quadgym.config import atomic_write_bytes, atomic_write_text
 
 LOCK_FILE = "run.lock"
+EVALUATIONS = "evaluations.json"
 _CKPT = re.compile(r"rl_model_(\d+)_steps\.zip")
 
 
@@ -286,14 +288,16 @@ def load_vecnormalize(path: Path, venv):
 
 
 def clear_unsaved_attempt(run_dir: Path) -> list[str]:
-    """Remove what an attempt that never saved a model left (best/, summary.json, tb/);
+    """Remove what an attempt that never saved a model left (best/, summary.json,
+    evaluations.json, tb/);
     ``config.yaml`` is rewritten by the new attempt."""
     import shutil
 
     removed = []
-    if (run_dir / "summary.json").is_file():
-        (run_dir / "summary.json").unlink()
-        removed.append("summary.json")
+    for name in ("summary.json", EVALUATIONS):
+        if (run_dir / name).is_file():
+            (run_dir / name).unlink()
+            removed.append(name)
     for name in ("best", "tb"):
         if (run_dir / name).is_dir():
             shutil.rmtree(run_dir / name)
@@ -324,6 +328,7 @@ def resume_config(run_dir: str | os.PathLike, overrides: Mapping[str, Any]):
 
 
 __all__ = [
+    "EVALUATIONS",
     "LOCK_FILE",
     "ResumePoint",
     "RunDirError",
