@@ -58,18 +58,18 @@ class TrainResult:
     history: list[dict[str, Any]] = field(default_factory=list)
 
 
-def make_vec_env(cfg: TrainConfig, num_envs: int, seed: int, training: bool = True,
-                 timesteps: int = 0):  # fmt: skip
+def make_vec_env(cfg: TrainConfig, num_envs: int, seed: int, training: bool = True):
     """``SB3VecEnv`` -> ``VecMonitor`` -> ``VecNormalize`` (eval: frozen stats, raw reward).
 
-    A training env starts on the curriculum stage of ``timesteps``; an eval env flies ``env``.
+    A training env starts on the curriculum's first stage (a resume switches it, ``_set_up``);
+    an eval env flies ``env``.
     """
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from quadgym.envs.sb3 import SB3VecEnv
 
     t = cfg.train
-    task_cfg = cfg.env_at(timesteps) if training else cfg.env
+    task_cfg = cfg.env_at(0) if training else cfg.env
     venv = SB3VecEnv(num_envs=num_envs, task=cfg.env.task, config=task_cfg)
     venv.seed(seed)
     venv = VecMonitor(venv, info_keywords=("is_success", "final_distance_m"))
