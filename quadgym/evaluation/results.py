@@ -98,10 +98,17 @@ def write_metrics(out: str | os.PathLike, doc: dict[str, Any]) -> tuple[Path, Pa
 
 
 def save_trajectories(path: str | os.PathLike, trajs) -> None:
-    """Recorded arrays of every agent as ``<agent>/<array>`` in one ``.npz`` (atomic)."""
+    """Recorded arrays of every agent as ``<agent>/<array>`` in one ``.npz`` (atomic): the
+    :data:`TRAJECTORY_ARRAYS`, ``reason``, ``progress``, ``meta`` (JSON text) and the task's
+    episode world as ``<agent>/world.<key>`` (what the flight report draws)."""
     arrays = {f"{tr.agent}/{name}": getattr(tr, name) for tr in trajs for name in TRAJECTORY_ARRAYS}
     for tr in trajs:
         arrays[f"{tr.agent}/reason"] = np.asarray(tr.reason, dtype=str)
+        arrays[f"{tr.agent}/meta"] = np.array(json.dumps(jsonable(tr.meta)))
+        if tr.progress is not None:
+            arrays[f"{tr.agent}/progress"] = tr.progress
+        for key, value in tr.world.items():
+            arrays[f"{tr.agent}/world.{key}"] = value
     arrays["dt"] = np.array(trajs[0].dt)
     buf = io.BytesIO()
     np.savez_compressed(buf, **arrays)

@@ -58,6 +58,8 @@ class Trajectories:
     success_radius_m: float
     meta: dict[str, Any] = field(default_factory=dict)
     end_info: dict[str, np.ndarray] = field(default_factory=dict)  # the task's own end info
+    progress: np.ndarray | None = None  # (T+1, N) int: targets reached / gates passed
+    world: dict[str, np.ndarray] = field(default_factory=dict)  # the task's episode_world
 
     @property
     def episodes(self) -> int:
@@ -181,6 +183,10 @@ class _Recording:
         self.end_info: dict[str, np.ndarray] = {}
         self.last = 0
         self.pos[0], self.tgt[0], self.att[0] = x0[:, S.POSITION], env.target, x0[:, S.EULER]
+        task = env.task_core
+        self.world = task.episode_world(env.task_state)  # what the report draws around it
+        self.prog = np.empty((T + 1, n), dtype=np.int64)
+        self.prog[0] = task.progress(env.task_state)
         self.vel[0] = _world_velocity(x0, env.params)
 
     def step(self, t: int, env, live: np.ndarray, a, cmd, rew) -> None:
@@ -193,6 +199,7 @@ class _Recording:
         self.tgt[t + 1] = np.where(keep, env.target, self.tgt[t])
         self.att[t + 1] = np.where(keep, x[:, S.EULER], self.att[t])
         self.vel[t + 1] = np.where(keep, _world_velocity(x, env.params), self.vel[t])
+        self.prog[t + 1] = np.where(live, env.task_core.progress(env.task_state), self.prog[t])
         self.last = t + 1
 
     def end(self, ended: np.ndarray, length: int, info) -> None:
@@ -233,6 +240,8 @@ class _Recording:
             meta={"seed": seed, "episodes": env.num_envs, "max_steps": env.max_steps}
             | get_task(env.cfg.task).trajectory_meta(env.cfg),
             end_info=self.end_info,
+            progress=self.prog[sl],
+            world=self.world,
         )
 
 

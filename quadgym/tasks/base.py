@@ -170,6 +170,19 @@ class Task:
         """What :meth:`episode_metrics` needs of the config, kept with the trajectories."""
         return {}
 
+    def episode_world(self, state: TaskState) -> dict[str, np.ndarray]:
+        """The world of each env's episode beyond its flight, ``key -> (N, ...)``, recorded
+        at reset for the flight report: every waypoint in order (``waypoints_m`` ``(N, K,
+        3)``) where the task has waypoints; a race's track."""
+        if not self.has_waypoints:
+            return {}
+        return {"waypoints_m": state.targets.transpose(2, 0, 1).copy()}
+
+    def progress(self, state: TaskState) -> np.ndarray:
+        """Targets reached so far ``(N,)`` int, recorded every step for the flight report
+        (the waypoint counter; a race's gate counter)."""
+        return state.target_index.copy()
+
     # ------------------------------------------------------------ pure functions
     def initial(self, rng: np.random.Generator, n: int) -> TaskState:
         """State of ``n`` new episodes (draws in the order of :mod:`quadgym.layers`)."""

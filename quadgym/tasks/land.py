@@ -214,8 +214,13 @@ class LandTask(Task):
 
     @classmethod
     def trajectory_meta(cls, cfg: TaskConfig) -> dict:
-        """The pad and the gear height (for the touchdown metrics)."""
-        return {"pad_xy_m": list(cfg.land.pad_xy_m), "gear_height_m": cfg.land.gear_height_m}
+        """The pad (centre, radius) and the gear height (touchdown metrics, flight report)."""
+        land = cfg.land
+        return {
+            "pad_xy_m": list(land.pad_xy_m),
+            "pad_radius_m": land.pad_radius_m,
+            "gear_height_m": land.gear_height_m,
+        }
 
     @classmethod
     def episode_metrics(cls, traj) -> dict[str, np.ndarray]:

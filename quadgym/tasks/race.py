@@ -448,6 +448,23 @@ class RaceTask(Task):
         out["_collision_kind"] = done.copy()
         return out
 
+    def episode_world(self, state: TaskState) -> dict[str, np.ndarray]:
+        """Each env's track: the :class:`~quadgym.geometry.TrackBatch` arrays (``gate_center_m``
+        ``(N, G, 3)``, ...) and ``start`` ``(N, 4)`` (NED m, yaw rad)."""
+        batch = self.tracks(state.task_fields)
+        names = [f.name for f in dataclasses.fields(batch) if f.name != "laps"]
+        out = {k: np.array(getattr(batch, k)) for k in names}
+        return out | {"start": state.task_fields["start"].T.copy()}
+
+    def progress(self, state: TaskState) -> np.ndarray:
+        """Gates passed so far ``(N,)`` (all laps counted)."""
+        return state.task_fields["race"][COUNTER].astype(np.int64)
+
+    @classmethod
+    def trajectory_meta(cls, cfg: TaskConfig) -> dict:
+        """The laps (gates per race = gates per lap x laps)."""
+        return {"laps": cfg.race.nominal_track.laps}
+
     @classmethod
     def episode_metrics(cls, traj) -> dict[str, np.ndarray]:
         """Completion, lap time, gates, clearance, max speed, collisions by kind."""
