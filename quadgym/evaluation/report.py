@@ -1,8 +1,8 @@
 """``report.html`` of an evaluation: its metrics and recorded flights in the browser viewer.
 
-:func:`cell_episodes` turns one cell's :class:`~quadgym.evaluation.rollout.Trajectories` (one per
-agent, the same seeded starts) into the viewer's episodes (:mod:`quadgym.report.scene`),
-decimated to the display rate; :func:`write_report` writes them with the ``metrics.json``
+:func:`~quadgym.evaluation.scenes.cell_episodes` turns one cell's recorded flights and the
+task's world into the viewer's episodes (:mod:`quadgym.report.scene`), decimated to the
+display rate; :func:`write_report` writes them with the ``metrics.json``
 document of the grid into one self-contained HTML file (:mod:`quadgym.report.page`).
 :func:`build_from_folder` rebuilds a report from an evaluation folder written earlier
 (``metrics.json`` and, where saved, each cell's ``trajectories.npz``).
@@ -21,78 +21,21 @@ import numpy as np
 from quadgym.evaluation.labels import agent_color, agent_labels
 from quadgym.evaluation.results import TRAJECTORY_ARRAYS, jsonable
 from quadgym.evaluation.rollout import Trajectories
-from quadgym.report import PLUS_ARM_ANGLES_RAD, Drone, Episode, Run, Vehicle, write_page
-from quadgym.tasks.core import quaternion_from_euler
+from quadgym.evaluation.scenes import DISPLAY_HZ, cell_episodes, sample_indices
+from quadgym.report import PLUS_ARM_ANGLES_RAD, Vehicle, write_page
 
-DISPLAY_HZ = 25.0  # samples per second kept for the viewer
+__all__ = [
+    "DISPLAY_HZ",
+    "REPORT_NAME",
+    "build_from_folder",
+    "cell_episodes",
+    "load_trajectories",
+    "report_data",
+    "sample_indices",
+    "write_report",
+]
+
 REPORT_NAME = "report.html"
-MAX_WAYPOINTS = 10  # more distinct targets than this in an episode: a moving reference path
-
-
-def sample_indices(length: int, stride: int) -> np.ndarray:
-    """Samples ``0, stride, 2 stride, ...`` of an episode of ``length`` steps, plus its last."""
-    idx = np.arange(0, length + 1, stride)
-    return idx if idx[-1] == length else np.append(idx, length)
-
-
-def _world(trajs: Sequence[Trajectories], ep: int) -> dict[str, np.ndarray | None]:
-    """Waypoints (distinct targets in order of first use) or, for a moving target, its path."""
-    seen: dict[tuple, np.ndarray] = {}
-    for t in trajs:
-        for p in t.target[: t.length[ep] + 1, ep]:
-            seen.setdefault(tuple(np.round(p, 6)), p)
-    if len(seen) <= MAX_WAYPOINTS:
-        return {"waypoints_m": np.array(list(seen.values())), "path_m": None}
-    longest = max(trajs, key=lambda t: t.length[ep])
-    stride = max(1, round(1.0 / (longest.dt * DISPLAY_HZ)))
-    path = longest.target[sample_indices(int(longest.length[ep]), stride), ep]
-    return {"waypoints_m": None, "path_m": path}
-
-
-def _run(traj: Trajectories, agent: int, ep: int, stride: int) -> Run:
-    length = int(traj.length[ep])
-    idx = sample_indices(length, stride)
-    euler = traj.attitude[idx, ep]
-    quat = np.stack(quaternion_from_euler(euler[:, 0], euler[:, 1], euler[:, 2]), axis=1)
-    # The command applied from sample k (the last sample shows the last command applied).
-    cmd_idx = np.clip(np.minimum(idx, length - 1), 0, max(traj.rotor_commands.shape[0] - 1, 0))
-    rotor = traj.rotor_commands[cmd_idx, ep] if traj.rotor_commands.shape[0] else None
-    return Run(
-        agent=agent,
-        drones=[Drone(traj.position[idx, ep], quat)],
-        target_m=traj.target[idx, ep],
-        rotor_rad_s=rotor,
-        ended_s=length * traj.dt,
-        reason=str(traj.reason[ep]),
-        success=bool(traj.success[ep]),
-        final_error_m=float(traj.final_error_m[ep]),
-    )
-
-
-def cell_episodes(
-    trajs: Sequence[Trajectories],
-    agents: Sequence[str],
-    episodes: int,
-    display_hz: float = DISPLAY_HZ,
-) -> list[dict[str, Any]]:
-    """The first ``episodes`` episodes of every agent of one cell, as viewer JSON.
-
-    Args:
-        trajs: one Trajectories per agent, rolled out on the same seed.
-        agents: the report's agent names (a run's ``agent`` is an index into it).
-        episodes: how many episodes to keep (at most the recorded ones).
-        display_hz: samples per second kept (every ``round(control_hz / display_hz)``-th).
-    """
-    if not trajs:
-        return []
-    dt = trajs[0].dt
-    stride = max(1, round(1.0 / (dt * display_hz)))
-    index = {name: i for i, name in enumerate(agents)}
-    out = []
-    for ep in range(min(episodes, min(t.episodes for t in trajs))):
-        runs = [_run(t, index[t.agent], ep, stride) for t in trajs]
-        out.append(Episode(ep, dt * stride, runs, **_world(trajs, ep)).to_json())
-    return out
 
 
 def agent_names(doc: Mapping[str, Any]) -> list[str]:
@@ -162,6 +105,8 @@ def load_trajectories(path: str | os.PathLike, task: str = "") -> list[Trajector
         for a in agents:
             arrays = {name: z[f"{a}/{name}"] for name in TRAJECTORY_ARRAYS}
             n = arrays["length"].shape[0]
+            world = {k.split(".", 1)[1]: z[k] for k in z.files if k.startswith(f"{a}/world.")}
+            meta = f"{a}/meta"
             out.append(
                 Trajectories(
                     agent=a,
@@ -172,6 +117,9 @@ def load_trajectories(path: str | os.PathLike, task: str = "") -> list[Trajector
                     returns=np.zeros(n),
                     hover_command=float("nan"),
                     success_radius_m=float("nan"),
+                    meta=json.loads(str(z[meta])) if meta in z.files else {},
+                    progress=z[f"{a}/progress"] if f"{a}/progress" in z.files else None,
+                    world=world,
                     **arrays,
                 )
             )

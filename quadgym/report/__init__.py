@@ -16,6 +16,7 @@ from quadgym.report.scene import (
     Drone,
     Episode,
     Gate,
+    Pad,
     Run,
     Vehicle,
 )
@@ -28,6 +29,7 @@ __all__ = [
     "Drone",
     "Episode",
     "Gate",
+    "Pad",
     "Run",
     "Vehicle",
     "render_page",

@@ -1,9 +1,10 @@
 """The scene schema of the flight report: what the browser viewer draws, task-independent.
 
 A report holds *episodes*; an episode holds one *run* per agent (the same seeded start) and the
-*world* they fly in: waypoints, a reference path, race gates and obstacles. A run holds one or
-more *drones* (a fleet is K drones per frame), each a time series of position and attitude
-sampled every ``dt_s``, plus the run's target and rotor commands for the time plots.
+*world* they fly in: waypoints, a reference path, race gates (in passing order) and obstacles,
+landing pads. A run holds one or more *drones* (a fleet is K drones per frame), each a time
+series of position and attitude sampled every ``dt_s`` (and, in a fleet, of its own target),
+plus the run's target, progress (waypoints reached or gates passed) and rotor commands.
 
 Frames and units: world NED metres (docs/model.md "Frames"); attitudes are body-to-world unit
 quaternions ``(q0, q1, q2, q3)`` (scalar first, docs/model.md); the viewer draws east-north-up.
@@ -65,28 +66,51 @@ class Vehicle:
 
 @dataclass(frozen=True)
 class Gate:
-    """A race gate: square frame around an opening, standing upright.
+    """A race gate: a frame of 4 bars around an opening (docs/racing.md, geometry.shapes).
 
     Args:
         centre_m: centre of the opening, NED world (m).
         yaw_rad: heading of the gate's normal (the flight direction) from north towards east.
         inner_m: ``(width, height)`` of the opening (m).
-        frame_m: width of the frame border around the opening (m).
+        frame_m: width of the frame bars around the opening (m).
+        pitch_rad: tilt of the gate, the gate-to-world rotation being ``Rz(yaw) Ry(pitch)``.
+        depth_m: depth of the bars along the normal (m); default half the bar width.
     """
 
     centre_m: Sequence[float]
     yaw_rad: float
     inner_m: tuple[float, float]
     frame_m: float
+    pitch_rad: float = 0.0
+    depth_m: float | None = None
 
     def to_json(self) -> dict:
         """The viewer's gate entry."""
+        depth = 0.5 * self.frame_m if self.depth_m is None else self.depth_m
         return {
             "kind": "gate",
             "centre_m": _point(self.centre_m, "gate.centre_m"),
             "yaw_rad": float(self.yaw_rad),
+            "pitch_rad": float(self.pitch_rad),
             "inner_m": _point(self.inner_m, "gate.inner_m", 2),
             "frame_m": float(self.frame_m),
+            "depth_m": float(depth),
+        }
+
+
+@dataclass(frozen=True)
+class Pad:
+    """A landing pad: a disc on the ground, centre (NED m) and radius (m)."""
+
+    centre_m: Sequence[float]
+    radius_m: float
+
+    def to_json(self) -> dict:
+        """The viewer's pad entry."""
+        return {
+            "kind": "pad",
+            "centre_m": _point(self.centre_m, "pad.centre_m"),
+            "radius_m": float(self.radius_m),
         }
 
 
@@ -128,10 +152,12 @@ class Box:
 
 @dataclass(frozen=True)
 class Drone:
-    """One drone's samples: position ``(n, 3)`` NED m, quaternion ``(n, 4)`` body-to-world."""
+    """One drone's samples: position ``(n, 3)`` NED m, quaternion ``(n, 4)`` body-to-world,
+    and, for a drone of a fleet, its own target ``(n, 3)`` NED m."""
 
     position_m: np.ndarray
     quaternion: np.ndarray
+    target_m: np.ndarray | None = None
 
     def to_json(self) -> dict:
         """The viewer's drone entry (flat arrays)."""
@@ -139,7 +165,14 @@ class Drone:
         q = _flat(self.quaternion, "drone.quaternion", 4)
         if len(p) // 3 != len(q) // 4:
             raise ValueError(f"drone has {len(p) // 3} positions but {len(q) // 4} attitudes")
-        return {"p": p, "q": q}
+        out = {"p": p, "q": q}
+        if self.target_m is not None:
+            out["t"] = _flat(self.target_m, "drone.target_m", 3)
+            if len(out["t"]) != len(p):
+                raise ValueError(
+                    f"drone has {len(p) // 3} positions but {len(out['t']) // 3} targets"
+                )
+        return out
 
 
 @dataclass(frozen=True)
@@ -151,6 +184,7 @@ class Run:
         drones: one :class:`Drone` per vehicle (all with the same sample count n).
         target_m: ``(n, 3)`` current target of drone 0 (NED), or None.
         rotor_rad_s: ``(n, 4)`` rotor-speed commands of drone 0, or None.
+        progress: ``(n,)`` waypoints reached or gates passed at each sample, or None.
         ended_s: when the episode ended (samples after it are frozen copies).
         reason: why it ended (``time_limit``, ``ground``, ...).
         success: the env's is_success.
@@ -161,6 +195,7 @@ class Run:
     drones: Sequence[Drone]
     target_m: np.ndarray | None = None
     rotor_rad_s: np.ndarray | None = None
+    progress: np.ndarray | None = None
     ended_s: float = 0.0
     reason: str = ""
     success: bool = False
@@ -180,6 +215,10 @@ class Run:
                 out[key] = _flat(values, f"run.{key}", width)
                 if len(out[key]) // width != n:
                     raise ValueError(f"run.{key} has {len(out[key]) // width} samples, not {n}")
+        if self.progress is not None:
+            out["progress"] = np.asarray(self.progress, dtype=np.int64).ravel().tolist()
+            if len(out["progress"]) != n:
+                raise ValueError(f"run.progress has {len(out['progress'])} samples, not {n}")
         dist = self.final_error_m
         finite = dist is not None and math.isfinite(dist)
         return out | {
@@ -199,8 +238,10 @@ class Episode:
     runs: Sequence[Run]
     waypoints_m: np.ndarray | None = None  # (m, 3) NED, drawn as markers joined in order
     path_m: np.ndarray | None = None  # (p, 3) NED reference path, drawn as a dashed line
-    gates: Sequence[Gate] = ()
+    gates: Sequence[Gate] = ()  # in passing order
     obstacles: Sequence[Cylinder | Box] = field(default_factory=tuple)
+    pads: Sequence[Pad] = ()
+    laps: int = 1  # a race's laps: a run's progress counts gates over every lap
 
     def to_json(self) -> dict:
         """The viewer's episode entry."""
@@ -213,6 +254,8 @@ class Episode:
             "path": [] if self.path_m is None else _flat(self.path_m, "path", 3),
             "gates": [g.to_json() for g in self.gates],
             "obstacles": [o.to_json() for o in self.obstacles],
+            "pads": [p.to_json() for p in self.pads],
+            "laps": int(self.laps),
         }
         return {
             "index": int(self.index),
