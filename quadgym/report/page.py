@@ -2,10 +2,11 @@
 
 Everything the page needs is inlined so it opens from ``file://`` with no network: the
 vendored three.js module build (``vendor/``, from the ``three`` npm package, MIT licence in
-``vendor/LICENSE-three.txt``), three.js' OrbitControls add-on, the viewer (``viewer.js``,
-``viewer.css``) and the report data. The JavaScript modules and the data are gzip-compressed
-and base64-encoded (inflated in the page by the browser's ``DecompressionStream``); the
-modules are then imported from blob URLs, which is how an ES module can be inlined.
+``vendor/LICENSE-three.txt``), three.js' OrbitControls add-on, the viewer (``viewer.js`` with
+its modules ``world.js``, ``plots.js``, ``tables.js``; ``viewer.css``) and the report data.
+The JavaScript modules and the data are gzip-compressed and base64-encoded (inflated in the
+page by the browser's ``DecompressionStream``); the modules are then imported from blob URLs,
+which is how an ES module can be inlined.
 """
 
 from __future__ import annotations
@@ -22,10 +23,13 @@ from quadgym.config import atomic_write_text
 ASSETS = Path(__file__).resolve().parent
 VENDOR = ASSETS / "vendor"
 THREE_VERSION = "0.182.0"
-MODULES = (  # (element id, vendored file): imported in this order by viewer.js
-    ("three-core", "three.core.min.js"),
-    ("three-module", "three.module.min.js"),
-    ("three-orbit", "OrbitControls.js"),
+MODULES = (  # (element id, file): the ES modules viewer.js imports
+    ("three-core", VENDOR / "three.core.min.js"),
+    ("three-module", VENDOR / "three.module.min.js"),
+    ("three-orbit", VENDOR / "OrbitControls.js"),
+    ("viewer-world", ASSETS / "world.js"),
+    ("viewer-plots", ASSETS / "plots.js"),
+    ("viewer-tables", ASSETS / "tables.js"),
 )
 
 
@@ -49,9 +53,8 @@ def render_page(data: dict[str, Any]) -> str:
     """The report HTML for ``data`` (the viewer's document: see docs/report.md)."""
     text = json.dumps(_finite(data), separators=(",", ":"), allow_nan=False)
     blocks = [
-        f'<script type="application/octet-stream" id="{key}">{_packed(_read(VENDOR / name))}'
-        "</script>"
-        for key, name in MODULES
+        f'<script type="application/octet-stream" id="{key}">{_packed(_read(path))}</script>'
+        for key, path in MODULES
     ]
     blocks.append(
         f'<script type="application/octet-stream" id="report-data">{_packed(text)}</script>'
