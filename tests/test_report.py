@@ -3,17 +3,15 @@ and the page itself in headless Chromium (Debian's ``chromium``, driven by Playw
 
 from __future__ import annotations
 
-import base64
-import gzip
 import itertools
 import json
 import math
 import re
-import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
+from report_browser import Page, check_clean_load, ned_to_enu, payload
 
 from quadgym.cli import evaluate as evaluate_cli
 from quadgym.cli import view as view_cli
@@ -33,30 +31,7 @@ from quadgym.report import (
 )
 from quadgym.tasks.core import rotation_rows
 
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-FLAGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
 SHORT = ["--set", "episode_s=2.0", "--no-plots"]
-
-
-def ned_to_enu(p) -> np.ndarray:
-    """World NED -> the viewer's east-north-up."""
-    p = np.asarray(p, dtype=float)
-    return np.array([p[1], p[0], -p[2]])
-
-
-def payload(html: str, key: str) -> str:
-    """The inflated text of one inlined block of the page."""
-    m = re.search(rf'<script type="application/octet-stream" id="{key}">([^<]*)</script>', html)
-    assert m is not None, key
-    return gzip.decompress(base64.b64decode(m.group(1))).decode("utf-8")
 
 
 def evaluate(tmp_path: Path, name: str, *args: str) -> Path:
@@ -304,52 +279,10 @@ def test_view_of_a_training_run_evaluates_it_into_its_report_folder(tmp_path, ca
 
 
 # --------------------------------------------------------------------------- in Chromium
-@pytest.fixture(scope="module")
-def browser():
-    """Headless Debian Chromium (never a downloaded browser)."""
-    if CHROMIUM is None:
-        pytest.skip("chromium is not installed (apt-get install chromium; scripts/run.sh does it)")
-    sync_api = pytest.importorskip("playwright.sync_api", reason="pip install playwright")
-    with sync_api.sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
-        yield b
-        b.close()
-
-
-class Page:
-    """A report opened from file://, recording console errors and every request."""
-
-    def __init__(self, browser, path: Path) -> None:
-        self.page = browser.new_page(viewport={"width": 1280, "height": 900})
-        self.errors, self.failed, self.urls = [], [], []
-        self.page.on("console", lambda m: m.type == "error" and self.errors.append(m.text))
-        self.page.on("pageerror", lambda e: self.errors.append(str(e)))
-        self.page.on("requestfailed", lambda r: self.failed.append(r.url))
-        self.page.on("request", lambda r: self.urls.append(r.url))
-        self.page.goto(path.resolve().as_uri())
-        self.page.wait_for_function("document.getElementById('status').dataset.ready === '1'")
-
-    def state(self) -> dict:
-        return self.page.evaluate("window.quadgymReport.state()")
-
-    def view_pixels(self) -> np.ndarray:
-        from io import BytesIO
-
-        from PIL import Image
-
-        png = self.page.locator("#view canvas").screenshot()
-        return np.asarray(Image.open(BytesIO(png)).convert("RGB")).astype(int)
-
-
-def _check_clean_load(page: Page) -> None:
-    assert page.errors == [] and page.failed == []
-    assert all(u.startswith(("file:", "blob:", "data:")) for u in page.urls), page.urls
-
-
 def test_report_loads_offline_draws_and_the_slider_moves_the_vehicle(browser, tmp_path):
     out = evaluate(tmp_path, "ev", "--episodes", "2", "--html", "--save-trajectories", *SHORT)
     page = Page(browser, out / "report.html")
-    _check_clean_load(page)
+    check_clean_load(page)
     trajs = load_trajectories(out / "trajectories.npz")
     slider = page.page.locator("#slider")
     slider.focus()
@@ -397,7 +330,7 @@ def test_a_grid_cell_click_shows_that_cells_episodes(browser, tmp_path):
         tmp_path, "grid", "--episodes", "2", "--html", "2", "--save-trajectories", *grid, *SHORT
     )
     page = Page(browser, out / "report.html")
-    _check_clean_load(page)
+    check_clean_load(page)
     metrics = json.loads((out / "metrics.json").read_text())
     cell = next(c for c in metrics["cells"] if c["cell"] == {"mass": 1.2, "wind.mean_speed_m_s": 3})
     page.page.locator(f"table.heatmap td.cell[data-cell='{cell['cell_index']}']").first.click()
@@ -439,7 +372,7 @@ def test_race_and_fleet_scene_draws_every_gate_obstacle_and_drone(browser, tmp_p
         "cells": [{"index": 0, "label": "", "cell": {}, "episodes": [episode]}],
     }
     page = Page(browser, write_page(tmp_path / "race.html", data))
-    _check_clean_load(page)
+    check_clean_load(page)
     page.page.locator("#slider").focus()
     page.page.keyboard.press("End")
     (view,) = page.state()["views"]

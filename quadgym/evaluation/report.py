@@ -105,7 +105,7 @@ def load_trajectories(path: str | os.PathLike, task: str = "") -> list[Trajector
         for a in agents:
             arrays = {name: z[f"{a}/{name}"] for name in TRAJECTORY_ARRAYS}
             n = arrays["length"].shape[0]
-            world = {k.split(".", 1)[1]: z[k] for k in z.files if k.startswith(f"{a}/world.")}
+            world, end = _prefixed(z, f"{a}/world."), _prefixed(z, f"{a}/end.")
             meta = f"{a}/meta"
             out.append(
                 Trajectories(
@@ -120,10 +120,16 @@ def load_trajectories(path: str | os.PathLike, task: str = "") -> list[Trajector
                     meta=json.loads(str(z[meta])) if meta in z.files else {},
                     progress=z[f"{a}/progress"] if f"{a}/progress" in z.files else None,
                     world=world,
+                    end_info=end,
                     **arrays,
                 )
             )
     return out
+
+
+def _prefixed(z, prefix: str) -> dict[str, np.ndarray]:
+    """The arrays of an open ``.npz`` whose keys start with ``prefix``, by the rest of the key."""
+    return {k[len(prefix) :]: z[k] for k in z.files if k.startswith(prefix)}
 
 
 def build_from_folder(folder: str | os.PathLike, episodes: int = 5) -> Path:

@@ -99,8 +99,9 @@ def write_metrics(out: str | os.PathLike, doc: dict[str, Any]) -> tuple[Path, Pa
 
 def save_trajectories(path: str | os.PathLike, trajs) -> None:
     """Recorded arrays of every agent as ``<agent>/<array>`` in one ``.npz`` (atomic): the
-    :data:`TRAJECTORY_ARRAYS`, ``reason``, ``progress``, ``meta`` (JSON text) and the task's
-    episode world as ``<agent>/world.<key>`` (what the flight report draws)."""
+    :data:`TRAJECTORY_ARRAYS`, ``reason``, ``progress``, ``meta`` (JSON text), the task's
+    episode world as ``<agent>/world.<key>`` and end info as ``<agent>/end.<key>`` (what the
+    flight report draws and writes)."""
     arrays = {f"{tr.agent}/{name}": getattr(tr, name) for tr in trajs for name in TRAJECTORY_ARRAYS}
     for tr in trajs:
         arrays[f"{tr.agent}/reason"] = np.asarray(tr.reason, dtype=str)
@@ -109,6 +110,9 @@ def save_trajectories(path: str | os.PathLike, trajs) -> None:
             arrays[f"{tr.agent}/progress"] = tr.progress
         for key, value in tr.world.items():
             arrays[f"{tr.agent}/world.{key}"] = value
+        for key, value in tr.end_info.items():
+            value = np.asarray(value)
+            arrays[f"{tr.agent}/end.{key}"] = value.astype(str) if value.dtype == object else value
     arrays["dt"] = np.array(trajs[0].dt)
     buf = io.BytesIO()
     np.savez_compressed(buf, **arrays)
