@@ -84,8 +84,19 @@ def load_times(path: Path, loads: int) -> list[float]:
     return times
 
 
+SHOTS = {  # task: (quadgym-evaluate arguments, the time shown as a fraction of the episode)
+    "hover": (["--controller", "lqr-rigid", "pid"], 0.4),
+    "waypoint": (["--controller", "lqr-rigid", "pid"], 0.4),
+    "track": (["--controller", "lqr-rigid", "pid"], 0.4),
+    "land": (["--controller", "lqr-rigid", "pid"], 0.9),
+    "race": (["--set", "race.track=technical", "--controller", "minsnap-lqr", "minsnap-lqi"], 0.6),
+    "swap": (["--num-drones", "4", "--controller", "pid-orca", "pid-line"], 0.3),
+}
+
+
 def screenshots(out_dir: Path) -> None:
-    """``report_<task>.png`` of each task: LQR and PID, 3 episodes, the view at mid-flight."""
+    """``report_<task>.png`` of each task of :data:`SHOTS`: two agents, 3 episodes, the view at
+    the given time of episode 0; prints each report's size with the command that made it."""
     from playwright.sync_api import sync_playwright
 
     from quadgym.cli import evaluate
@@ -93,16 +104,18 @@ def screenshots(out_dir: Path) -> None:
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp, sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=shutil.which("chromium"), args=FLAGS)
-        for task in ("hover", "waypoint", "track"):
+        for task, (args, when) in SHOTS.items():
             ev = Path(tmp) / task
-            argv = ["--task", task, "--controller", "lqr-rigid", "pid", "--episodes", "3"]
-            evaluate.main([*argv, "--html", "3", "--no-plots", "--out", str(ev)])
+            argv = ["--task", task, *args, "--episodes", "3", "--html", "3", "--no-plots"]
+            evaluate.main([*argv, "--out", str(ev)])
             page = browser.new_page(viewport={"width": 1280, "height": 660})
             page.goto((ev / "report.html").resolve().as_uri())
             page.wait_for_function("document.getElementById('status').dataset.ready === '1'")
-            page.evaluate("(r => r.setTime(0.4 * r.state().T))(window.quadgymReport)")
-            page.screenshot(path=str(out_dir / f"report_{task}.png"))
-            print(f"wrote {out_dir / f'report_{task}.png'}")
+            page.evaluate(f"(r => r.setTime({when} * r.state().T))(window.quadgymReport)")
+            png = out_dir / f"report_{task}.png"
+            page.screenshot(path=str(png))
+            size = (ev / "report.html").stat().st_size / 1e6
+            print(f"wrote {png}; report.html {size:.2f} MB from quadgym-evaluate {' '.join(argv)}")
             page.close()
         browser.close()
 
