@@ -45,7 +45,7 @@ from quadgym.options import check_options
 from quadgym.tasks.config import TaskConfig, packaged_defaults
 from quadgym.training.settings import check_episode_steps
 
-BYTES_PER_SAMPLE = (4 * 3 + 2 * 4) * 8  # recorded floats per env and step (rollout.Trajectories)
+BYTES_PER_SAMPLE = (4 * 3 + 2 * 4 + 1) * 8  # recorded numbers per env and step (Trajectories)
 
 
 class RequestError(ConfigError):
