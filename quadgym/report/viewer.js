@@ -102,10 +102,10 @@ function addRun(scene, run, span, scale) {
     const targetData = d.t ?? (index === 0 ? run.target : null);
     const target = new THREE.Mesh(new THREE.SphereGeometry(0.015 * span, 12, 6),
                                   material(d.t ? color : W.COLORS.waypoint, { transparent: true, opacity: 0.6 }));
-    const link = line([new THREE.Vector3(), new THREE.Vector3()], color, { opacity: 0.35 });
+    const link = d.t ? line([new THREE.Vector3(), new THREE.Vector3()], color, { opacity: 0.35 }) : null;
     scene.add(trail, shadow, drop, vehicle);
     if (targetData) scene.add(target);
-    if (d.t) scene.add(link);
+    if (link) scene.add(link);
     return { run, index, d, trail, shadow, drop, vehicle, target, targetData, link, k: 0 };
   });
 }
@@ -125,7 +125,9 @@ const currentCell = () => DATA.cells[S.cell];
 const currentEpisode = () => currentCell().episodes[S.episode];
 
 function buildViews() {
-  for (const v of views) v.scene.traverse((o) => { o.geometry?.dispose(); o.material?.dispose(); });
+  for (const v of views) {
+    v.scene.traverse((o) => { o.geometry?.dispose(); o.material?.map?.dispose(); o.material?.dispose(); });
+  }
   views = [];
   const ep = currentEpisode();
   const labels = $("view-labels");
@@ -206,7 +208,7 @@ function setTime(t) {
       dr.drop.geometry.setFromPoints([p, new THREE.Vector3(p.x, p.y, GROUND_U)]);
       if (!dr.targetData) continue;
       dr.target.position.copy(enu(dr.targetData, k));
-      dr.link.geometry.setFromPoints([p, dr.target.position]);
+      dr.link?.geometry.setFromPoints([p, dr.target.position]);
       if (!errors.has(run)) errors.set(run, []);
       errors.get(run).push(p.distanceTo(dr.target.position));
     }
