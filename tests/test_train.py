@@ -14,7 +14,7 @@ import gymnasium as gym
 import pytest
 import yaml
 
-import quadgym  # noqa: F401  (registers the env ids)
+import quadgym  # registers the env ids
 from quadgym.__main__ import main as module_main
 from quadgym.cli.train import main
 from quadgym.config import ConfigError
@@ -217,6 +217,34 @@ def test_packaged_configs_are_valid(name):
     assert cfg.env.termination.success_radius_m == 0.1
     cfg = load_train_config(name, ["ppo.n_steps=64"])
     assert cfg.ppo.n_steps == 64
+
+
+PACKAGED = sorted(p.stem for p in (Path(quadgym.__file__).parent / "configs").glob("*_ppo.yaml"))
+
+
+@pytest.mark.parametrize("name", PACKAGED)
+def test_every_packaged_config_trains_and_saves(name, tmp_path):
+    # one small update of each shipped config (a fleet's 8 envs are 2 groups of 4 drones)
+    cfg = load_train_config(
+        name,
+        [
+            "train.num_envs=8",
+            "ppo.n_steps=16",
+            "ppo.batch_size=64",
+            "ppo.n_epochs=1",
+            "train.total_timesteps=128",
+            "train.eval_freq=0",
+            "train.checkpoint_freq=0",
+            "train.eval_episodes=2",
+            "env.episode_s=0.5",
+            "train.progress_bar=false",
+            "train.tensorboard=false",
+        ],
+    )
+    res = train(cfg, run_dir=tmp_path / "run", log=None)
+    assert res.summary["timesteps"] == 128 and res.summary["task"] == cfg.env.task
+    assert (tmp_path / "run" / "model.zip").is_file()
+    assert res.summary["final_eval"]["episodes"] >= 2
 
 
 def test_keyboard_interrupt_saves_a_resumable_run(tmp_path):

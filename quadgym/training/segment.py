@@ -31,7 +31,10 @@ def check_resources(cfg: TrainConfig) -> None:
             "use cpu or auto",
             "train.device",
         )
-    probe = QuadVectorEnv(1, config=cfg.env, vehicle=cfg.vehicle)
+    from quadgym.tasks import get_task
+
+    rows = get_task(cfg.env.task).episode_rows(cfg.env)  # a fleet: one group of K drones
+    probe = QuadVectorEnv(rows, config=cfg.env, vehicle=cfg.vehicle)
     obs_dim = int(probe.single_observation_space.shape[0])
     probe.close()
     samples = cfg.ppo.n_steps * cfg.train.num_envs
