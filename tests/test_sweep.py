@@ -445,6 +445,51 @@ def test_search_with_optuna_and_asha_writes_the_best_config(tmp_path):
     assert f"best trial: {best['trial']}" in out
 
 
+@pytest.mark.slow
+def test_time_to_target_search_stops_trials_at_the_target(tmp_path):
+    # 1e3 m is reached by the first evaluation, 1e-9 m never: the first trial stops there and
+    # reports that evaluation's wall time, the second runs to the end and reports the penalty.
+    for name, error_m, stops in (("reach", 1.0e3, True), ("never", 1.0e-9, False)):
+        search = {
+            "space": {"ppo.n_epochs": {"choice": [1]}},
+            "metric": "time_to_target_s",
+            "num_samples": 1,
+            "algorithm": "random",
+            "target": {"success_rate": 0.0, "final_error_median_m": error_m},
+        }
+        storage = tmp_path / name
+        sweep = write_sweep(tmp_path / f"{name}.yaml", 1024, search=search)
+        code, _out, err = finish(cli(str(sweep), "--storage", str(storage)), timeout=400)
+        assert code == 0, err[-3000:]
+        (sweep_dir,) = storage.iterdir()
+        (trial,) = json.loads((sweep_dir / "results.json").read_text())["trials"]
+        summary = json.loads((Path(trial["run_dir"]) / "summary.json").read_text())
+        evals = [r for r in rows(sweep_dir / "tune" / trial["trial"]) if r["kind"] == "eval"]
+        final = next(r for r in rows(sweep_dir / "tune" / trial["trial"]) if r["kind"] == "final")
+        if stops:
+            assert summary["stopped_early_at"] == evals[0]["timesteps"] == 256, summary
+            assert final["time_to_target_s"] == evals[0]["train_time_s"]
+            assert 0 < evals[0]["train_time_s"] < evals[0]["wall_time_s"]
+            assert final["steps_to_target"] == 256
+        else:
+            assert summary["stopped_early_at"] is None and summary["timesteps"] == 1024
+            assert final["time_to_target_s"] == pytest.approx(2 * evals[-1]["train_time_s"])
+            assert final["steps_to_target"] == 2 * 1024
+
+
+def test_a_bad_search_target_is_one_line_naming_the_field(tmp_path, capsys):
+    search = {
+        "space": {"ppo.n_epochs": {"choice": [1]}},
+        "metric": "time_to_target_s",
+        "target": {"success_rate": 1.5},
+    }
+    sweep = write_sweep(tmp_path / "s.yaml", 512, search=search)
+    assert main([str(sweep), "--storage", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "search.target.success_rate" in err and "<= 1" in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "out").exists()
+
+
 def test_shipped_sweep_files_are_valid():
     seeds = load_sweep("hover_seeds")
     assert [t.name for t in seeds.trials] == [f"seed{k}" for k in range(5)]
@@ -452,6 +497,11 @@ def test_shipped_sweep_files_are_valid():
     search = load_sweep("hover_search")
     assert search.search is not None and search.search.scheduler.type == "asha"
     assert search.search.metric == "steps_to_95_success" and search.search.mode == "min"
+    fast = load_sweep("hover_fast")
+    assert fast.search.metric == "time_to_target_s" and fast.search.mode == "min"
+    assert fast.search.target.reached({"success_rate": 0.95, "final_error_median_m": 0.02})
+    assert not fast.search.target.reached({"success_rate": 1.0, "final_error_median_m": 0.021})
+    assert fast.resources.max_concurrent_trials == 1  # each trial timed alone
 
 
 def test_an_unwritable_storage_is_refused_before_ray_starts(tmp_path, capsys):

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from quadgym.config import ConfigError, atomic_write_text, load_yaml
+from quadgym.sweeps.space import TARGET_METRICS
 from quadgym.sweeps.spec import SweepSpec, build_sweep
 from quadgym.sweeps.trial import run_trial, trial_name
 
@@ -107,7 +108,14 @@ def _tune_dist(dist: str, args: tuple):
 def _trainable(spec: SweepSpec, sweep_dir: Path):
     from ray import tune
 
-    fn = tune.with_parameters(run_trial, sweep_dir=str(sweep_dir), base=spec.base)
+    s = spec.search
+    fn = tune.with_parameters(
+        run_trial,
+        sweep_dir=str(sweep_dir),
+        base=spec.base,
+        target=None if s is None else s.target,
+        stop_at_target=s is not None and s.metric in TARGET_METRICS,
+    )
     return tune.with_resources(fn, {"cpu": spec.resources.cpus_per_trial})
 
 

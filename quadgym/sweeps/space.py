@@ -13,7 +13,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from quadgym.config import ConfigError, from_dict
+from quadgym.config import ConfigError, check_number, from_dict
 
 #: Metrics a trial reports to Ray Tune on every periodic evaluation, with their natural mode.
 METRICS = {
@@ -22,7 +22,11 @@ METRICS = {
     "final_error_median_m": "min",
     "final_error_mean_m": "min",
     "steps_to_95_success": "min",
+    "steps_to_target": "min",
+    "time_to_target_s": "min",
 }
+#: Metrics measured against ``search.target``; a trial that reaches the target stops there.
+TARGET_METRICS = ("steps_to_target", "time_to_target_s")
 #: Search distributions (``ray.tune.<name>``) -> number of arguments (None: a list).
 DISTRIBUTIONS = {
     "uniform": 2,
@@ -34,7 +38,7 @@ DISTRIBUTIONS = {
     "lograndint": 2,
     "choice": None,
 }
-SEARCH_KEYS = ("space", "metric", "mode", "num_samples", "algorithm", "scheduler")
+SEARCH_KEYS = ("space", "metric", "mode", "num_samples", "algorithm", "scheduler", "target")
 
 
 @dataclass(frozen=True)
@@ -47,6 +51,25 @@ class Scheduler:
 
 
 @dataclass(frozen=True)
+class Target:
+    """What ``steps_to_target`` / ``time_to_target_s`` wait for: the first periodic evaluation
+    with ``success_rate`` at least this and (unless None) a median final error at most
+    ``final_error_median_m``."""
+
+    success_rate: float = 0.95
+    final_error_median_m: float | None = None
+
+    def reached(self, row: Mapping[str, Any]) -> bool:
+        """True when the evaluation ``row`` (a ``summary.json`` evaluation) meets it."""
+        if (row.get("success_rate") or 0.0) < self.success_rate:
+            return False
+        err = row.get("final_error_median_m")
+        return self.final_error_median_m is None or (
+            err is not None and err <= self.final_error_median_m
+        )
+
+
+@dataclass(frozen=True)
 class Search:
     """A hyperparameter search: ``space`` maps dotted keys to ``(distribution, args)``."""
 
@@ -56,6 +79,7 @@ class Search:
     num_samples: int
     algorithm: str = "optuna"
     scheduler: Scheduler | None = None
+    target: Target = Target()
 
 
 def check_int(value: Any, key: str, low: int) -> int:
@@ -133,6 +157,18 @@ def _scheduler(sched: Any) -> Scheduler | None:
     return scheduler
 
 
+def _target(value: Any) -> Target:
+    if value is None:
+        return Target()
+    if not isinstance(value, Mapping):
+        raise ConfigError(f"search.target: expected a mapping, got {value!r}")
+    target = from_dict(Target, value, prefix="search.target")
+    check_number("search.target.success_rate", target.success_rate, ge=0.0, le=1.0)
+    if target.final_error_median_m is not None:
+        check_number("search.target.final_error_median_m", target.final_error_median_m, gt=0.0)
+    return target
+
+
 def parse_search(value: Any, grid_given: bool) -> Search | None:
     """The ``search`` section (None: no search); raises ConfigError naming the key."""
     if value is None:
@@ -163,6 +199,7 @@ def parse_search(value: Any, grid_given: bool) -> Search | None:
             f"search.algorithm: {algorithm!r} is not allowed; choose optuna or random"
         )
     return Search(
+        target=_target(value.get("target")),
         space={str(k): _space_entry(str(k), v) for k, v in space.items()},
         metric=metric,
         mode=mode,
@@ -175,8 +212,10 @@ def parse_search(value: Any, grid_given: bool) -> Search | None:
 __all__ = [
     "DISTRIBUTIONS",
     "METRICS",
+    "TARGET_METRICS",
     "Scheduler",
     "Search",
+    "Target",
     "check_int",
     "parse_search",
     "space_corners",

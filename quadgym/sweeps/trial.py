@@ -10,7 +10,11 @@ trial can resume. A retried trial (its worker died; ``FailureConfig``) or a rest
 Reported metrics: ``kind`` (``eval`` or ``final``), the evaluation row (``timesteps``,
 ``wall_time_s``, ``success_rate``, ``mean_reward``, ``final_error_mean_m``,
 ``final_error_median_m``), ``steps_to_95_success`` (the first evaluation at >= 95% success;
-``2 * train.total_timesteps`` while not reached, so it can be minimized) and, in the final
+``2 * train.total_timesteps`` while not reached, so it can be minimized), ``steps_to_target``
+and ``time_to_target_s`` (the first evaluation meeting the search's ``target``: its
+timesteps and its ``train_time_s``, the wall time without the evaluations; while not reached
+``2 * train.total_timesteps`` and twice the training time so far, so a faster trial ranks first
+among those that have not reached it yet) and, in the final
 report (``kind: final``), the final evaluation of ``summary.json`` under the same names and
 ``resumed_from_timesteps``;
 ``node_id`` is the Ray node the trial ran on.
@@ -26,6 +30,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from quadgym.sweeps.space import Target
 from quadgym.sweeps.spec import trial_config
 from quadgym.training import TrainConfig, build_train_config, latest_model, train
 
@@ -61,11 +66,22 @@ def _node_id() -> str:
 class _Reporter:
     """``on_eval`` of :func:`train`: each evaluation row -> ``tune.report``."""
 
-    def __init__(self, run_dir: Path, cfg: TrainConfig, state: Mapping[str, Any]) -> None:
+    def __init__(
+        self,
+        run_dir: Path,
+        cfg: TrainConfig,
+        state: Mapping[str, Any],
+        target: Target | None = None,
+        stop_at_target: bool = False,
+    ) -> None:
         self.run_dir = run_dir
         self.total = cfg.train.total_timesteps
         self.wall0 = float(state.get("wall_time_s", 0.0))  # wall time of earlier segments
         self.first95 = state.get("steps_to_95_success")
+        self.target = target or Target()
+        self.stop_at_target = stop_at_target
+        self.hit = state.get("target")  # {"timesteps", "train_time_s"} of the first hit
+        self.last_train = self.wall0
         self.ckpt_steps = int(state.get("checkpoint_timesteps", -1))
         self.last_wall = self.wall0
         self.node_id = _node_id()
@@ -76,7 +92,16 @@ class _Reporter:
             "checkpoint_timesteps": steps,
             "wall_time_s": self.last_wall,
             "steps_to_95_success": self.first95,
+            "target": self.hit,
         }
+
+    def _to_target(self) -> dict[str, Any]:
+        if self.hit is not None:
+            return {
+                "steps_to_target": self.hit["timesteps"],
+                "time_to_target_s": self.hit["train_time_s"],
+            }
+        return {"steps_to_target": 2 * self.total, "time_to_target_s": 2 * self.last_train}
 
     def _checkpoint(self, force: bool = False):
         """A Tune checkpoint (``run.json``) when the run dir has a newer model, else None."""
@@ -103,17 +128,23 @@ class _Reporter:
             if tmp is not None:
                 shutil.rmtree(tmp, ignore_errors=True)
 
-    def on_eval(self, row: Mapping[str, Any]) -> None:
+    def on_eval(self, row: Mapping[str, Any]) -> bool:
+        """Report ``row``; False (stop training) once the target is reached, if asked to."""
         self.last_wall = round(self.wall0 + float(row["wall_time_s"]), 3)
         success = row.get("success_rate") or 0.0
         if self.first95 is None and success >= SUCCESS_LEVEL:
             self.first95 = int(row["timesteps"])
+        self.last_train = round(self.wall0 + float(row.get("train_time_s", 0.0)), 3)
+        if self.hit is None and self.target.reached(row):
+            self.hit = {"timesteps": int(row["timesteps"]), "train_time_s": self.last_train}
         metrics = {k: v for k, v in row.items() if v is not None}
         metrics.update(kind="eval", wall_time_s=self.last_wall, success_rate=float(success))
         metrics["steps_to_95_success"] = (
             self.first95 if self.first95 is not None else 2 * self.total
         )
+        metrics.update(self._to_target())
         self.report(metrics)
+        return not (self.stop_at_target and self.hit is not None)
 
     def final(self, summary: Mapping[str, Any], segment_wall_s: float) -> None:
         final = summary["final_eval"]
@@ -127,6 +158,7 @@ class _Reporter:
             "final_error_mean_m": float(final["final_error_mean_m"]),
             "final_error_median_m": float(final["final_error_median_m"]),
             "steps_to_95_success": self.first95 if self.first95 is not None else 2 * self.total,
+            **self._to_target(),
             "resumed_from_timesteps": summary.get("resumed_from_timesteps"),
             "interrupted": bool(summary.get("interrupted")),
         }
@@ -134,11 +166,19 @@ class _Reporter:
         self.report({k: v for k, v in metrics.items() if v is not None}, force_checkpoint=True)
 
 
-def run_trial(config: dict[str, Any], sweep_dir: str, base: dict[str, Any]) -> None:
+def run_trial(
+    config: dict[str, Any],
+    sweep_dir: str,
+    base: dict[str, Any],
+    target: Target | None = None,
+    stop_at_target: bool = False,
+) -> None:
     """The Ray Tune function trainable: train one trial's run directory, reporting to Tune.
 
     ``config`` is Tune's: ``{"trial": TrialSpec fields}`` for a grid trial or
     ``{"search": {dotted key: sampled value}}`` for a search sample (applied onto ``base``).
+    ``target`` defines ``steps_to_target``/``time_to_target_s``; with ``stop_at_target`` the
+    trial stops (saved as usual) at the first evaluation that reaches it.
     """
     from ray import tune
 
@@ -166,7 +206,7 @@ def run_trial(config: dict[str, Any], sweep_dir: str, base: dict[str, Any]) -> N
     if resume and summary_path.is_file():
         prev_wall = float(json.loads(summary_path.read_text()).get("wall_time_s", 0.0))
         state.setdefault("wall_time_s", prev_wall)
-    reporter = _Reporter(run_dir, cfg, state)
+    reporter = _Reporter(run_dir, cfg, state, target, stop_at_target)
     result = train(
         cfg, run_dir=run_dir, resume=resume, progress_bar=False, log=None, on_eval=reporter.on_eval
     )

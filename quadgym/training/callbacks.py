@@ -121,6 +121,7 @@ class PeriodicEval(BaseCallback):
             return True
         self._next = next_multiple(self.num_timesteps, self.eval_freq)
         t_start = time.perf_counter()
+        train_time_s = t_start - self.t0 - self.eval_time_s  # this policy's time, evals excluded
         res = evaluate_policy(
             self.model, self.task_config, self.episodes, self.seed, self.env, self.agent
         )
@@ -128,6 +129,7 @@ class PeriodicEval(BaseCallback):
         self.eval_time_s += now - t_start
         row = {"timesteps": int(self.num_timesteps), "wall_time_s": round(now - self.t0, 3)}
         row.update({k: res[k] for k in ROW_KEYS[2:]})
+        row["train_time_s"] = round(train_time_s, 3)
         self.history.append(row)
         for key in ROW_KEYS[2:]:
             self.logger.record(f"eval/{key}", row[key])

@@ -10,7 +10,9 @@ ASHA in a sweep; else null), ``final_eval`` (the final model, deterministic,
 ``train.eval_episodes`` episodes on the eval seed: ``episodes``, ``success_rate``,
 ``final_error_mean_m``, ``final_error_median_m``, ``mean_reward``, ``std_reward``,
 ``mean_length``), ``best`` (the evaluation row of ``best/best_model.zip``) and
-``evaluations`` (one row per periodic evaluation: ``timesteps``, ``wall_time_s``,
+``evaluations`` (one row per periodic evaluation: ``timesteps``, ``wall_time_s`` (at its end),
+``train_time_s`` (when it started, the earlier evaluations of the segment left out: the time
+it took to train that policy),
 ``success_rate``, ``mean_reward``, ``final_error_mean_m``, ``final_error_median_m``; the
 names of :mod:`quadgym.evaluation.metrics`), plus ``task``, ``algo``, ``seed``.
 ``evaluations.json`` (``{"evaluations": [...]}``) is rewritten at every periodic evaluation,
