@@ -4,28 +4,41 @@ Trains ``configs/hover_ppo.yaml`` (or ``--config``; its ``train.total_timesteps`
 early after ``--budget-s``) and evaluates every ``--eval-every`` steps on ``--episodes``
 episodes (vectorized, deterministic policy, an evaluation seed of its own). Success = final
 position error < 0.1 m at the 10 s time limit (``info["is_success"]``), starts within +/-1 m,
-+/-0.3 rad. Prints the learning curve (wall time, steps, success rate, median final error) and
-the wall time and steps to the target. Wall time counts set-up, training and the periodic
-evaluations.
++/-0.3 rad. Prints the learning curve and the time to the target **from the command's
+start**: the interpreter's launch to the moment the policy that met the target existed
+(imports, set-up and training; the benchmark's own evaluations are left out, each row's
+``train_time_s``, as a user's run would not make them). ``wall`` columns include them.
 
-Target on a 2-core CPU: >= 95 % success with a median final error <= 2 cm within 120 s.
+``--seeds 0 1 2 3 4`` runs each seed in a process of its own (so each counts its own
+imports) and prints the time per seed, their median and maximum, and the reference
+workload's figure (the issue's wall-time targets hold where it prints about 0.9 s).
 
-    python benchmarks/bench_train_hover.py
+Target on a 2-core CPU (nominal): >= 95 % success with a median final error <= 2 cm in <= 10 s
+from the command's start, median over seeds 0-4, no seed over 15 s.
+
+    python benchmarks/bench_train_hover.py --seeds 0 1 2 3 4
     python benchmarks/bench_train_hover.py --set ppo.n_epochs=3 --seed 1
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import sys
-import tempfile
 import time
-from pathlib import Path
 
-from quadgym.training import load_train_config, train
+T_IMPORT = time.time()  # before the heavy imports: a stand-alone run counts them
 
-TARGET_TIME_S = 120.0
+import argparse  # noqa: E402
+import json  # noqa: E402
+import statistics  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+from quadgym.training import load_train_config, train  # noqa: E402
+
+REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "bench" / "reference_workload.py"
+TARGET_TIME_S = 10.0
+TARGET_MAX_TIME_S = 15.0  # no seed over this (nominal)
 TARGET_SUCCESS = 0.95
 TARGET_MEDIAN_M = 0.02
 
@@ -44,15 +57,31 @@ def stop_after(seconds: float):
     return StopAfter()
 
 
-def curve_table(rows: list[dict]) -> str:
+def reference_s() -> float | None:
+    """What ``reference_workload.py`` prints (s; nominal machine 0.9), or None where absent."""
+    if not REFERENCE.is_file():
+        return None
+    out = subprocess.run([sys.executable, str(REFERENCE)], capture_output=True, text=True)
+    try:
+        return float(out.stdout.strip().splitlines()[-1])
+    except (ValueError, IndexError):
+        return None
+
+
+def from_start(row: dict, out: dict) -> float:
+    """Seconds from the command's start to the policy of evaluation ``row``."""
+    return out["startup_s"] + row.get("train_time_s", row["wall_time_s"])
+
+
+def curve_table(rows: list[dict], out: dict) -> str:
     lines = [
-        "| wall time (s) | steps | success | median final error (cm) |",
-        "|---:|---:|---:|---:|",
+        "| from start (s) | wall (s) | steps | success | median final error (cm) |",
+        "|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         lines.append(
-            f"| {r['wall_time_s']:.1f} | {r['timesteps']} | {100 * r['success_rate']:.0f}% | "
-            f"{100 * r['final_error_median_m']:.2f} |"
+            f"| {from_start(r, out):.1f} | {r['wall_time_s']:.1f} | {r['timesteps']} | "
+            f"{100 * r['success_rate']:.0f}% | {100 * r['final_error_median_m']:.2f} |"
         )
     return "\n".join(lines)
 
@@ -75,8 +104,12 @@ def run(
     episodes: int,
     seed: int | None = None,
     run_dir: str | None = None,
+    launched_at: float | None = None,
 ) -> dict:
-    """Train ``config`` for ``budget_s`` seconds, evaluating every ``eval_every`` steps."""
+    """Train ``config`` for ``budget_s`` seconds, evaluating every ``eval_every`` steps.
+
+    ``launched_at``: ``time.time()`` when the command started (default: this module's import).
+    """
     sets = [
         *overrides,
         f"train.eval_freq={eval_every}",
@@ -89,6 +122,7 @@ def run(
         sets.append(f"train.seed={seed}")
     cfg = load_train_config(config, sets)
     with tempfile.TemporaryDirectory() as tmp:
+        startup_s = time.time() - (T_IMPORT if launched_at is None else launched_at)
         res = train(
             cfg,
             run_dir=Path(run_dir or Path(tmp) / "run"),
@@ -98,8 +132,10 @@ def run(
     return {
         "config": config,
         "overrides": overrides,
+        "seed": cfg.train.seed,
         "num_envs": cfg.train.num_envs,
         "torch_threads": cfg.train.torch_threads,
+        "startup_s": round(startup_s, 3),
         "curve": res.history,
         "timesteps": res.summary["timesteps"],
         "wall_time_s": res.summary["wall_time_s"],
@@ -112,11 +148,12 @@ def run(
 def report(out: dict, success: float, time_s: float, median_m: float | None) -> bool:
     """Print the curve and whether the target was met; returns that."""
     print()
-    print(curve_table(out["curve"]))
+    print(curve_table(out["curve"], out))
     fe = out["final_eval"]
     print(
-        f"\n{out['timesteps']} steps in {out['wall_time_s']:.1f} s "
-        f"({out['steps_per_s']:.0f} steps/s incl. {out['eval_time_s']:.1f} s evaluation)"
+        f"\nstart-up (launch to training) {out['startup_s']:.1f} s; {out['timesteps']} steps in "
+        f"{out['wall_time_s']:.1f} s ({out['steps_per_s']:.0f} steps/s incl. "
+        f"{out['eval_time_s']:.1f} s evaluation)"
     )
     print(
         f"final ({fe['episodes']} episodes): success {100 * fe['success_rate']:.1f}%, "
@@ -128,7 +165,7 @@ def report(out: dict, success: float, time_s: float, median_m: float | None) -> 
         print(f"never reached {100 * success:.0f}% success")
     else:
         print(
-            f"first >= {100 * success:.0f}% success: {hit['wall_time_s']:.1f} s, "
+            f"first >= {100 * success:.0f}% success: {from_start(hit, out):.1f} s from the start, "
             f"{hit['timesteps']} steps (median final error "
             f"{100 * hit['final_error_median_m']:.2f} cm)"
         )
@@ -137,8 +174,9 @@ def report(out: dict, success: float, time_s: float, median_m: float | None) -> 
         goal += f" with median final error <= {100 * median_m:.0f} cm"
     both = first_reaching(out["curve"], success, median_m)
     if both is not None and median_m is not None:
-        print(f"first {goal}: {both['wall_time_s']:.1f} s, {both['timesteps']} steps")
-    ok = both is not None and both["wall_time_s"] <= time_s
+        t = from_start(both, out)
+        print(f"first {goal}: {t:.1f} s from the start, {both['timesteps']} steps")
+    ok = both is not None and from_start(both, out) <= time_s
     print(f"target ({goal} within {time_s:.0f} s): {'MET' if ok else 'NOT MET'}")
     out["target"] = {
         "success": success,
@@ -147,28 +185,79 @@ def report(out: dict, success: float, time_s: float, median_m: float | None) -> 
         "met": ok,
         "first_success": hit,
         "first_both": both,
+        "time_to_target_s": None if both is None else round(from_start(both, out), 2),
     }
     return ok
+
+
+def run_seeds(args, targets: tuple) -> None:
+    """Each seed in a process of its own, timed from its launch; per-seed times, median, max."""
+    success, time_s, median_m = targets
+    ref = reference_s()
+    scale = 1.0 if ref is None else ref / 0.9
+    print(f"reference workload: {ref} s (nominal 0.9 s): targets scale x{scale:.2f} here")
+    times: dict[int, float | None] = {}
+    for seed in args.seeds:
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "out.json"
+            cmd = [sys.executable, __file__, "--config", args.config, "--seed", str(seed)]
+            for o in args.overrides:
+                cmd += ["--set", o]
+            cmd += ["--budget-s", str(args.budget_s), "--eval-every", str(args.eval_every)]
+            cmd += ["--episodes", str(args.episodes), "--json", str(path)]
+            cmd += ["--target", repr(success), repr(time_s), repr(median_m)]
+            cmd += ["--launched-at", repr(time.time())]
+            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+            out = json.loads(path.read_text())
+        t = out["target"]["time_to_target_s"]
+        times[seed] = t
+        fe = out["final_eval"]
+        print(
+            f"seed {seed}: {'not reached' if t is None else f'{t:.1f} s'} to target "
+            f"(start-up {out['startup_s']:.1f} s; {out['timesteps']} steps in "
+            f"{out['wall_time_s']:.1f} s, {out['steps_per_s']:.0f} steps/s; final "
+            f"{100 * fe['success_rate']:.0f}% / {100 * fe['final_error_median_m']:.2f} cm)",
+            flush=True,
+        )
+    reached = [t for t in times.values() if t is not None]
+    if len(reached) < len(times):
+        print(f"not reached on {len(times) - len(reached)} of {len(times)} seeds")
+    if reached:
+        med, worst = statistics.median(reached), max(reached)
+        print(
+            f"median {med:.1f} s, max {worst:.1f} s from the start over seeds {args.seeds} "
+            f"(= {med / scale:.1f} / {worst / scale:.1f} s scaled to the nominal machine; "
+            f"target: median <= {time_s:.0f} s)"
+        )
+    print(f"reference workload after: {reference_s()} s")
 
 
 def main(
     argv=None,
     config: str = "hover_ppo",
-    eval_every: int = 250_000,
+    eval_every: int = 65_536,
     targets: tuple = (TARGET_SUCCESS, TARGET_TIME_S, TARGET_MEDIAN_M),
     description: str | None = None,
 ) -> int:
-    """Command line of both learnability benchmarks (defaults: hover and its targets)."""
+    """Command line of the learnability benchmarks (defaults: hover and its targets)."""
     p = argparse.ArgumentParser(description=description or __doc__.splitlines()[0])
     p.add_argument("--config", default=config)
     p.add_argument("--set", dest="overrides", action="append", default=[])
     p.add_argument("--budget-s", type=float, default=300.0, help="stop training after this")
     p.add_argument("--eval-every", type=int, default=eval_every)
-    p.add_argument("--episodes", type=int, default=200)
+    p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--seeds", type=int, nargs="+", default=None, help="one process per seed")
     p.add_argument("--json", default=None, help="also write the result here")
     p.add_argument("--run-dir", default=None, help="keep the run here (default: a temp dir)")
+    p.add_argument("--launched-at", type=float, default=None, help=argparse.SUPPRESS)
+    p.add_argument("--target", nargs=3, default=None, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
+    if args.target:  # a --seeds child: the parent's targets
+        targets = tuple(None if v == "None" else float(v) for v in args.target)
+    if args.seeds:
+        run_seeds(args, targets)
+        return 0
     out = run(
         args.config,
         args.overrides,
@@ -177,6 +266,7 @@ def main(
         args.episodes,
         args.seed,
         args.run_dir,
+        args.launched_at,
     )
     report(out, *targets)
     if args.json:

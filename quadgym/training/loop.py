@@ -192,10 +192,10 @@ def train(
     ``stopped_early_at`` in the summary; the SystemExit is re-raised after the save.
     Raises RunDirError (in use, holds a run, unwritable, damaged files) before training.
     """
+    t0 = time.perf_counter()  # wall time counts torch's import, set-up, training, evaluation
     import torch
 
     log = log or (lambda *_a, **_k: None)
-    t0 = time.perf_counter()  # wall time counts env/model set-up, training and evaluation
     torch.set_num_threads(cfg.train.torch_threads)
     segment.check_resources(cfg)
     with StopSignals(log) as signals:
