@@ -36,7 +36,8 @@ class Trajectories:
 
     Sample ``k`` is the state after ``k`` control steps (``k = 0``: after reset). Env ``i``
     ended after ``length[i]`` steps; samples ``k > length[i]`` (and actions ``k >= length[i]``)
-    are frozen copies of its last values (see :meth:`sample_mask`).
+    are frozen copies of its last values (see :meth:`sample_mask`). ``world`` holds the
+    task's ``world_fields`` at reset (env axis last), e.g. each race episode's own track.
     """
 
     agent: str
@@ -58,6 +59,7 @@ class Trajectories:
     success_radius_m: float
     meta: dict[str, Any] = field(default_factory=dict)
     end_info: dict[str, np.ndarray] = field(default_factory=dict)  # the task's own end info
+    world: dict[str, np.ndarray] = field(default_factory=dict)  # each episode's world at reset
 
     @property
     def episodes(self) -> int:
@@ -182,6 +184,8 @@ class _Recording:
         self.last = 0
         self.pos[0], self.tgt[0], self.att[0] = x0[:, S.POSITION], env.target, x0[:, S.EULER]
         self.vel[0] = _world_velocity(x0, env.params)
+        own = env.task_state.task_fields
+        self.world = {k: np.array(own[k]) for k in get_task(env.cfg.task).world_fields}
 
     def step(self, t: int, env, live: np.ndarray, a, cmd, rew) -> None:
         """Record step ``t`` (actions ``t``, sample ``t + 1``) for the envs still ``live``."""
@@ -233,6 +237,7 @@ class _Recording:
             meta={"seed": seed, "episodes": env.num_envs, "max_steps": env.max_steps}
             | get_task(env.cfg.task).trajectory_meta(env.cfg),
             end_info=self.end_info,
+            world=self.world,
         )
 
 

@@ -77,6 +77,7 @@ class Task:
     success_reasons: tuple[str, ...] = ("completed",)  # terminations that are not crashes
     summary_columns: tuple[tuple[str, str, str], ...] = ()  # (header, summary key, format)
     has_waypoints = False  # reaching a target pays reward.waypoint and moves to the next
+    world_fields: tuple[str, ...] = ()  # task fields describing each episode's world (videos)
 
     @classmethod
     def episode_rows(cls, cfg: TaskConfig) -> int:

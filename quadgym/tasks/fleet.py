@@ -282,8 +282,12 @@ class FleetTask(Task):
     # ------------------------------------------------------------ metrics of recorded groups
     @classmethod
     def trajectory_meta(cls, cfg: TaskConfig) -> dict:
-        """K, what the group metrics need."""
-        return {"num_drones": cls.episode_rows(cfg)}
+        """K (what the group metrics need), the contact and safety distances (videos)."""
+        return {
+            "num_drones": cls.episode_rows(cfg),
+            "collision_radius_m": cfg.fleet.collision_radius_m,
+            "safety_distance_m": cfg.fleet.safety_distance_m,
+        }
 
     @classmethod
     def episode_metrics(cls, traj) -> dict[str, np.ndarray]:

@@ -224,6 +224,7 @@ class RaceTask(Task):
     env_id = "quadgym/Race-v0"
     config_class = RaceTaskConfig
     state_fields = ("track_gates", "track_poles", "track_boxes", "start", "race", "lap_end_s")
+    world_fields = ("track_gates", "track_poles", "track_boxes")  # each env's own track
     reasons = ("collision",)
     summary_columns = (
         ("complete", "completion_mean", "{:.2f}"),
@@ -447,6 +448,12 @@ class RaceTask(Task):
         out["collision_kind"] = np.where(done, kind, "")
         out["_collision_kind"] = done.copy()
         return out
+
+    @classmethod
+    def trajectory_meta(cls, cfg: TaskConfig) -> dict:
+        """Laps and the vehicle sphere: what a video or plot of the recorded world needs."""
+        rc = cfg.race
+        return {"laps": rc.nominal_track.laps, "vehicle_radius_m": rc.vehicle_radius_m}
 
     @classmethod
     def episode_metrics(cls, traj) -> dict[str, np.ndarray]:
