@@ -2,11 +2,14 @@
 
 :func:`write_comparison_video` draws recorded :class:`~quadgym.evaluation.rollout.Trajectories`
 (one per agent, e.g. from :func:`~quadgym.evaluation.rollout.compare`): one 3-D panel per agent,
-the first ``episodes`` episodes one after the other. Each panel shows the vehicle (arms and
-rotor discs from the recorded attitude; front arm red, "+" layout of MODEL.md), the flown trace,
-the target (waypoints, or the reference path when the target moves) and an overlay with the
-time, the position error and, once the episode ended, its reason. Axes are east-north-up
-(world NED ``(x, y, z)`` drawn as ``(y, x, -z)``).
+the first ``episodes`` episodes one after the other. The panel fits the recording
+(:mod:`quadgym.evaluation.video_scenes`): one vehicle (arms and rotor discs from the recorded
+attitude; front arm red, "+" layout of MODEL.md) with its trail and target (waypoints, or
+the reference path when the target moves); a fleet's whole group, one colour per drone, near
+misses and contacts drawn (:mod:`quadgym.evaluation.video_fleet`); a race's gates at their
+poses, poles and boxes, the gates passed (:mod:`quadgym.evaluation.video_race`). An overlay
+gives the time, the task's figures and, once the episode ended, its reason. Axes are
+east-north-up (world NED ``(x, y, z)`` drawn as ``(y, x, -z)``).
 
 Frames are drawn with matplotlib's Agg canvas (one figure, artists updated in place) and
 encoded with imageio's ffmpeg writer (H.264, yuv420p: plays in browsers and common players);
@@ -27,13 +30,11 @@ from pathlib import Path
 import numpy as np
 
 from quadgym.config import file_mode
+from quadgym.evaluation import world
 from quadgym.evaluation.rollout import Trajectories
-from quadgym.tasks.core import rotation_rows
+from quadgym.evaluation.video_scenes import enu, panel_class
 
 DEFAULT_FPS = 25.0
-ROTOR_ARMS = np.array([[1.0, 0, 0], [0, 1.0, 0], [-1.0, 0, 0], [0, -1.0, 0]])  # "+": 1 front
-GRID_LINES = 7  # floor grid lines per direction
-_CIRCLE = np.linspace(0.0, 2.0 * np.pi, 17)
 
 
 @dataclass(frozen=True)
@@ -58,105 +59,10 @@ def frame_samples(length: int, stride: int, hold_frames: int) -> np.ndarray:
     return np.concatenate([idx, np.full(hold_frames, length)]).astype(np.int64)
 
 
-def _enu(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """NED points ``(..., 3)`` -> east, north, up coordinate arrays."""
-    p = np.asarray(p, dtype=np.float64).reshape(-1, 3)
-    return p[:, 1], p[:, 0], -p[:, 2]
-
-
-def _body_points(pos: np.ndarray, euler: np.ndarray, arm_m: float) -> tuple[np.ndarray, list]:
-    """Rotor hub positions (4, 3) and rotor disc outlines (4 x (17, 3)), NED world."""
-    R = np.array(rotation_rows(*np.asarray(euler, dtype=np.float64))).reshape(3, 3)
-    hubs = (R @ (arm_m * ROTOR_ARMS).T).T + pos
-    ring = 0.35 * arm_m * np.stack([np.cos(_CIRCLE), np.sin(_CIRCLE), 0 * _CIRCLE], axis=1)
-    discs = [(R @ ring.T).T + h for h in hubs]
-    return hubs, discs
-
-
-class _Panel:
-    """The artists of one agent's 3-D panel, updated in place every frame."""
-
-    def __init__(self, fig, index: int, count: int, name: str) -> None:
-        ax = fig.add_subplot(1, count, index + 1, projection="3d")
-        ax.set_title(name, fontsize=10, pad=0)
-        # No matplotlib axis (its ticks and panes cost most of a frame); a floor grid instead.
-        ax.set_axis_off()
-        ax.set_box_aspect((1, 1, 1), zoom=1.25)
-        empty = ([], [], [])
-        self.ax = ax
-        self.grid = [ax.plot(*empty, lw=0.5, color="0.75")[0] for _ in range(2 * GRID_LINES)]
-        self.north = ax.text(0, 0, 0, "N", fontsize=8, color="0.4")
-        self.reference = ax.plot(*empty, ls="--", lw=1, color="tab:green", alpha=0.6)[0]
-        self.targets = ax.plot(*empty, ls="", marker="x", ms=8, mew=2, color="tab:green")[0]
-        self.trace = ax.plot(*empty, lw=1.2, color="tab:blue")[0]
-        # Depth cues: the trace's shadow on the floor and drop lines to it.
-        self.shadow = ax.plot(*empty, lw=1.0, color="0.6")[0]
-        self.drop = ax.plot(*empty, lw=0.6, ls=":", color="0.4")[0]
-        self.target_drop = ax.plot(*empty, lw=0.6, ls=":", color="tab:green")[0]
-        self.arms = [ax.plot(*empty, lw=2.5, color=c)[0] for c in ("tab:red", "0.15", "0.15")]
-        self.discs = [ax.plot(*empty, lw=1.2, color="0.3")[0] for _ in range(4)]
-        self.text = ax.text2D(
-            0.02, 0.02, "", transform=ax.transAxes, fontsize=8, family="monospace"
-        )
-        # Drawn every frame over a saved background (blitting); the rest once per episode.
-        self.dynamic = [self.trace, self.shadow, self.drop, *self.arms, *self.discs, self.text]
-        for artist in self.dynamic:
-            artist.set_animated(True)
-        self.floor = 0.0
-
-    def start_episode(self, traj: Trajectories, ep: int, lim: tuple, arm_m: float) -> None:
-        """Axis limits and the static target drawing of episode ``ep``."""
-        (e0, e1), (n0, n1), (u0, u1) = lim
-        self.ax.set_xlim(e0, e1)
-        self.ax.set_ylim(n0, n1)
-        self.ax.set_zlim(u0, u1)
-        self.floor, self.arm_m = u0, arm_m
-        es, ns = np.linspace(e0, e1, GRID_LINES), np.linspace(n0, n1, GRID_LINES)
-        for i in range(GRID_LINES):
-            self.grid[2 * i].set_data_3d([es[i], es[i]], [n0, n1], [u0, u0])
-            self.grid[2 * i + 1].set_data_3d([e0, e1], [ns[i], ns[i]], [u0, u0])
-        self.north.set_position_3d(((e0 + e1) / 2.0, n1, u0))
-        self.spacing_m = (e1 - e0) / (GRID_LINES - 1)
-        tgt = traj.target[: traj.length[ep] + 1, ep]
-        unique = np.unique(np.round(tgt, 6), axis=0)
-        if len(unique) > 10:  # a moving reference: draw its path
-            self.reference.set_data_3d(*_enu(tgt))
-            self.targets.set_data_3d([], [], [])
-        else:  # hover target or waypoints
-            self.reference.set_data_3d([], [], [])
-            self.targets.set_data_3d(*_enu(unique))
-        e, n, u = _enu(tgt[:1])
-        self.target_drop.set_data_3d([e[0], e[0]], [n[0], n[0]], [u[0], u0])
-
-    def draw_sample(self, traj: Trajectories, ep: int, k: int) -> None:
-        """The vehicle at sample ``k`` of episode ``ep`` (frozen after the episode ended)."""
-        k = min(k, int(traj.length[ep]))
-        pos, euler = traj.position[k, ep], traj.attitude[k, ep]
-        hubs, discs = _body_points(pos, euler, self.arm_m)
-        te, tn, _ = _enu(traj.position[: k + 1, ep])
-        self.trace.set_data_3d(*_enu(traj.position[: k + 1, ep]))
-        self.shadow.set_data_3d(te, tn, np.full(te.shape, self.floor))
-        e, n, u = _enu(pos)
-        self.drop.set_data_3d([e[0], e[0]], [n[0], n[0]], [u[0], self.floor])
-        for line, (a, b) in zip(self.arms, ((hubs[0], pos), (pos, hubs[2]), (hubs[1], hubs[3]))):
-            line.set_data_3d(*_enu(np.stack([a, b])))
-        for line, disc in zip(self.discs, discs):
-            line.set_data_3d(*_enu(disc))
-        err = float(np.linalg.norm(traj.position[k, ep] - traj.target[k, ep]))
-        text = f"t = {k * traj.dt:5.2f} s  |e| = {err:6.3f} m  (grid {self.spacing_m:.2g} m)"
-        if k >= traj.length[ep]:
-            outcome = "success" if traj.success[ep] else "no success"
-            text += f"\nended: {traj.reason[ep]} ({outcome})"
-        self.text.set_text(text)
-        for artist in self.dynamic:
-            self.ax.draw_artist(artist)
-
-
-def _limits(trajs: Sequence[Trajectories], ep: int, arm_m: float) -> tuple:
-    """Equal-span ENU limits covering every agent's flight and target in episode ``ep``."""
-    pts = [t.position[: t.length[ep] + 1, ep] for t in trajs]
-    pts += [t.target[: t.length[ep] + 1, ep] for t in trajs]
-    e, n, u = _enu(np.concatenate(pts))
+def _limits(panels, trajs: Sequence[Trajectories], ep: int, arm_m: float) -> tuple:
+    """Equal-span ENU limits covering every panel's flight, targets and world in ``ep``."""
+    pts = [panel.points(t, ep) for panel, t in zip(panels, trajs)]
+    e, n, u = enu(np.concatenate(pts))
     lo, hi = np.array([e.min(), n.min(), u.min()]), np.array([e.max(), n.max(), u.max()])
     centre, span = (lo + hi) / 2.0, max(float(np.max(hi - lo)) + 4.0 * arm_m, 1.0)
     return tuple((c - span / 2.0, c + span / 2.0) for c in centre)
@@ -164,12 +70,13 @@ def _limits(trajs: Sequence[Trajectories], ep: int, arm_m: float) -> tuple:
 
 def _draw_episode(canvas, panels, trajs, ep, stride, hold, arm_length_m, emit) -> int:
     """Draw episode ``ep`` of every agent, ``emit`` each RGB frame; returns the frame count."""
-    length = max(int(t.length[ep]) for t in trajs)
-    lim = _limits(trajs, ep, arm_length_m)
-    arm = max(arm_length_m, (lim[0][1] - lim[0][0]) / 12.0)
+    length = max(int(t.length[world.episode_rows(t, ep)].max()) for t in trajs)
+    lim = _limits(panels, trajs, ep, arm_length_m)
     for panel, traj in zip(panels, trajs):
+        small = not panel.true_scale  # drawn at least 1/12 of the view, to stay visible
+        arm = max(arm_length_m, (lim[0][1] - lim[0][0]) / 12.0) if small else arm_length_m
         panel.start_episode(traj, ep, lim, arm)
-    canvas.draw()  # the static part: floor grid, targets, titles
+    canvas.draw()  # the static part: floor grid, targets, the world, titles
     background = canvas.copy_from_bbox(canvas.figure.bbox)
     samples = frame_samples(length, stride, hold)
     for k in samples:
@@ -185,14 +92,15 @@ def _check(trajs: Sequence[Trajectories], episodes: int, path: Path) -> None:
         raise ValueError("trajs must be a non-empty list of Trajectories")
     if path.suffix.lower() != ".mp4":
         raise ValueError(f"path must end in .mp4, got {str(path)!r}")
-    have = min(t.episodes for t in trajs)
+    have = min(world.episode_count(t) for t in trajs)
     if not (isinstance(episodes, (int, np.integer)) and 1 <= episodes <= have):
         raise ValueError(f"episodes must be an integer in [1, {have}], got {episodes!r}")
     if len({t.dt for t in trajs}) != 1:
         raise ValueError(f"trajectories have different control periods {[t.dt for t in trajs]}")
-    first = trajs[0].initial_state[:episodes]
+    rows = episodes * world.drones_per_episode(trajs[0])
+    first = trajs[0].initial_state[:rows]
     for t in trajs[1:]:
-        if not np.array_equal(t.initial_state[:episodes], first):
+        if not np.array_equal(t.initial_state[:rows], first):
             raise ValueError(
                 f"agent {t.agent!r} starts from other states than {trajs[0].agent!r}; roll "
                 "them out on the same seed (quadgym.evaluation.compare)"
@@ -219,7 +127,7 @@ def _figure(trajs: Sequence[Trajectories], width: int, height: int):
     fig = Figure(figsize=(n * width / 100.0, height / 100.0), dpi=100)
     canvas = FigureCanvasAgg(fig)
     fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.9, wspace=0.0)
-    panels = [_Panel(fig, i, n, t.agent) for i, t in enumerate(trajs)]
+    panels = [panel_class(t)(fig, i, n, t.agent, t) for i, t in enumerate(trajs)]
     return canvas, panels, fig.text(0.5, 0.97, "", ha="center", va="top", fontsize=9)
 
 
