@@ -1,7 +1,7 @@
 """The fleet panel of a flight video: every drone of an episode's group in one view.
 
 Drone ``i`` of the group (row ``g K + i``, docs/fleets.md) has colour ``C{i}`` (tab10, then
-again): its trail, its arms (the front arm thicker) and its goal (a cross). Every pair
+again): its trail, its arms (the front arm black) and its goal (a cross). Every pair
 closer than ``fleet.safety_distance_m`` is joined by a line: dashed black for a near miss,
 thick magenta once the centres are within ``2 fleet.collision_radius_m`` (the spheres touch;
 colours outside the drones' tab10 cycle). When the group ended in a collision, the pair the
@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from quadgym.evaluation import world
-from quadgym.evaluation.video_scenes import Panel, Vehicle, enu, loops
+from quadgym.evaluation.video_scenes import Panel, Vehicles, enu, loops
 
 NEAR_COLOUR, CONTACT_COLOUR = "0.1", "#ff00ff"  # not in tab10: the drones' colours
 
@@ -46,14 +46,12 @@ class FleetPanel(Panel):
         self.safety_m = float(traj.meta.get("safety_distance_m", self.contact_m))
         colours = [drone_colour(i) for i in range(self.k)]
         self.goals = [ax.plot(*empty, ls="", marker="x", ms=8, mew=2, color=c)[0] for c in colours]
-        self.vehicles = [Vehicle(ax, c, (c, c), lw=1.8) for c in colours]
-        for v in self.vehicles:
-            v.arms[0].set_linewidth(4.0)
+        self.vehicles = Vehicles(ax, colours, colours, front="0.1", lw=2.2)
         self.near = ax.plot(*empty, lw=1.2, ls="--", color=NEAR_COLOUR)[0]
         self.contact = ax.plot(*empty, lw=3.0, color=CONTACT_COLOUR)[0]
         ring = {"ls": "", "marker": "o", "ms": 16, "mfc": "none", "mew": 2.5}
         self.pair = ax.plot(*empty, **ring, color=CONTACT_COLOUR)[0]
-        self.animate(*[a for v in self.vehicles for a in v.artists])
+        self.animate(*self.vehicles.artists)
         self.animate(self.near, self.contact, self.pair)
         self.closest_m = np.inf
 
@@ -69,8 +67,7 @@ class FleetPanel(Panel):
         rows = world.episode_rows(traj, ep)
         length = int(traj.length[rows].max())
         k = min(k, length)
-        for vehicle, row in zip(self.vehicles, rows):
-            vehicle.draw(traj, row, k, self.arm_m, self.floor)
+        self.vehicles.draw(traj, rows, k, self.arm_m, self.floor)
         segments, closest = pair_lines(traj.position[k, rows], self.safety_m)
         self.closest_m = min(self.closest_m, closest)
         gap = np.linalg.norm(segments[:, 0] - segments[:, 1], axis=-1)

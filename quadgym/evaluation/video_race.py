@@ -15,7 +15,7 @@ import numpy as np
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from quadgym.evaluation import world
-from quadgym.evaluation.video_scenes import Panel, Vehicle, enu, loops
+from quadgym.evaluation.video_scenes import Panel, Vehicles, enu, loops
 
 GATE_COLOUR = "#ff7f0e"  # tab:orange
 PASSED_COLOUR = "#2ca02c"  # tab:green
@@ -42,7 +42,7 @@ class RacePanel(Panel):
     def __init__(self, fig, index: int, count: int, name: str, traj) -> None:
         super().__init__(fig, index, count, name, traj)
         ax, empty = self.ax, ([], [], [])
-        self.vehicle = Vehicle(ax, "tab:blue", ("tab:red", "0.15"))
+        self.vehicle = Vehicles(ax, ["tab:blue"], ["0.15"], front="tab:red")
         self.passed = ax.plot(*empty, lw=2.5, color=PASSED_COLOUR)[0]
         self.next = ax.plot(*empty, lw=1.2, ls="--", color="0.1")[0]
         self.animate(self.passed, self.next, *self.vehicle.artists)
@@ -106,7 +106,7 @@ class RacePanel(Panel):
         """The vehicle, the gates passed in this lap, the next gate, the overlay."""
         length = int(traj.length[ep])
         k = min(k, length)
-        self.vehicle.draw(traj, ep, k, self.arm_m, self.floor)
+        self.vehicle.draw(traj, [ep], k, self.arm_m, self.floor)
         done = self.gates_passed(k)
         final = traj.end_info.get("gates_passed")
         if k >= length and final is not None:  # the env's count, made on every substep

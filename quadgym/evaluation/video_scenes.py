@@ -44,32 +44,46 @@ def loops(points: np.ndarray) -> np.ndarray:
     return np.concatenate([pts, gap], axis=1).reshape(-1, 3)
 
 
-class Vehicle:
-    """One vehicle's artists: trail, floor shadow, drop line, arms (front first), discs."""
+class Vehicles:
+    """The artists of M vehicles: each one's trail and arms (in its colours), and, one
+    artist for all (every artist costs a draw per frame), the front arms, floor shadows of
+    the trails (a depth cue), drop lines to the floor and rotor discs.
 
-    def __init__(self, ax, trail: str, arms: tuple[str, str], lw: float = 1.2) -> None:
+    Args:
+        ax: the 3-D axes.
+        trails: trail colour of each vehicle.
+        arms: colour of each vehicle's rear and side arms.
+        front: colour of the front arms (rotor 1, "+" layout).
+        lw: trail line width.
+    """
+
+    def __init__(self, ax, trails, arms, front: str, lw: float = 1.2) -> None:
         empty = ([], [], [])
-        self.trace = ax.plot(*empty, lw=lw, color=trail)[0]
-        self.shadow = ax.plot(*empty, lw=1.0, color="0.6")[0]  # depth cue: trace on the floor
-        self.drop = ax.plot(*empty, lw=0.6, ls=":", color="0.4")[0]
-        front, rest = arms
-        self.arms = [ax.plot(*empty, lw=2.5, color=c)[0] for c in (front, rest, rest)]
-        self.discs = [ax.plot(*empty, lw=1.2, color="0.3")[0] for _ in range(4)]
-        self.artists = [self.trace, self.shadow, self.drop, *self.arms, *self.discs]
+        self.traces = [ax.plot(*empty, lw=lw, color=c)[0] for c in trails]
+        self.crosses = [ax.plot(*empty, lw=2.5, color=c)[0] for c in arms]
+        self.front = ax.plot(*empty, lw=2.5, color=front)[0]
+        self.shadows = ax.plot(*empty, lw=1.0, color="0.6")[0]
+        self.drops = ax.plot(*empty, lw=0.6, ls=":", color="0.4")[0]
+        self.discs = ax.plot(*empty, lw=1.2, color="0.3")[0]
+        shared = [self.shadows, self.drops, self.front, self.discs]
+        self.artists = [*self.traces, *self.crosses, *shared]
 
-    def draw(self, traj, row: int, k: int, arm_m: float, floor: float) -> None:
-        """The vehicle at sample ``k`` of ``row`` and its trail up to it."""
-        pos, euler = traj.position[k, row], traj.attitude[k, row]
-        hubs, discs = body_points(pos, euler, arm_m)
-        te, tn, tu = enu(traj.position[: k + 1, row])
-        self.trace.set_data_3d(te, tn, tu)
-        self.shadow.set_data_3d(te, tn, np.full(te.shape, floor))
-        e, n, u = enu(pos)
-        self.drop.set_data_3d([e[0], e[0]], [n[0], n[0]], [u[0], floor])
-        for line, (a, b) in zip(self.arms, ((hubs[0], pos), (pos, hubs[2]), (hubs[1], hubs[3]))):
-            line.set_data_3d(*enu(np.stack([a, b])))
-        for line, disc in zip(self.discs, discs):
-            line.set_data_3d(*enu(disc))
+    def draw(self, traj, rows, k: int, arm_m: float, floor: float) -> None:
+        """Vehicle ``i`` at sample ``k`` of ``rows[i]``, its trail up to it."""
+        fronts, shadows, drops, discs = [], [], [], []
+        for trace, cross, row in zip(self.traces, self.crosses, rows):
+            pos, path = traj.position[k, row], traj.position[: k + 1, row]
+            hubs, rings = body_points(pos, traj.attitude[k, row], arm_m)
+            trace.set_data_3d(*enu(path))
+            cross.set_data_3d(*enu(loops([np.stack([pos, hubs[2]]), hubs[[1, 3]]])))
+            fronts.append(np.stack([hubs[0], pos]))
+            shadows.append(path * [1.0, 1.0, 0.0] + [0.0, 0.0, -floor])
+            drops.append(np.stack([pos, [*pos[:2], -floor]]))
+            discs += rings
+        self.front.set_data_3d(*enu(loops(fronts)))
+        self.shadows.set_data_3d(*enu(np.concatenate([loops(p[None]) for p in shadows])))
+        self.drops.set_data_3d(*enu(loops(drops)))
+        self.discs.set_data_3d(*enu(loops(discs)))
 
 
 class Panel:
@@ -143,7 +157,7 @@ class SinglePanel(Panel):
         self.reference = ax.plot(*empty, ls="--", lw=1, color="tab:green", alpha=0.6)[0]
         self.targets = ax.plot(*empty, ls="", marker="x", ms=8, mew=2, color="tab:green")[0]
         self.target_drop = ax.plot(*empty, lw=0.6, ls=":", color="tab:green")[0]
-        self.vehicle = Vehicle(ax, "tab:blue", ("tab:red", "0.15"))
+        self.vehicle = Vehicles(ax, ["tab:blue"], ["0.15"], front="tab:red")
         self.animate(*self.vehicle.artists)
 
     def start_episode(self, traj, ep: int, lim: tuple, arm_m: float) -> None:
@@ -163,7 +177,7 @@ class SinglePanel(Panel):
     def draw_sample(self, traj, ep: int, k: int) -> None:
         """The vehicle, its trail and the position error."""
         k = min(k, int(traj.length[ep]))
-        self.vehicle.draw(traj, ep, k, self.arm_m, self.floor)
+        self.vehicle.draw(traj, [ep], k, self.arm_m, self.floor)
         err = float(np.linalg.norm(traj.position[k, ep] - traj.target[k, ep]))
         text = f"t = {k * traj.dt:5.2f} s  |e| = {err:6.3f} m  (grid {self.spacing_m:.2g} m)"
         if k >= traj.length[ep]:
