@@ -20,11 +20,13 @@ from quadgym.cli.evaluate import main
 from quadgym.dynamics import QuadrotorParams
 from quadgym.envs import load_task_config
 from quadgym.evaluation import compare, make_controller_agents
+from quadgym.evaluation.plots import plot_all, plot_trajectories_3d
+from quadgym.evaluation.race_plots import GATE_COLOUR, race_plots
 from quadgym.evaluation.rollout import make_env
 from quadgym.evaluation.video import frame_samples, write_comparison_video
 from quadgym.evaluation.video_fleet import CONTACT_COLOUR, drone_colour
-from quadgym.evaluation.video_race import GATE_COLOUR, PASSED_COLOUR
-from quadgym.evaluation.world import episode_track
+from quadgym.evaluation.video_race import PASSED_COLOUR
+from quadgym.evaluation.world import episode_track, gate_pass_samples
 
 FPS = 25.0
 
@@ -71,7 +73,7 @@ def test_race_video_draws_every_gate_and_the_gates_passed(tmp_path):
     assert counted == expected == 88 and secs == pytest.approx(expected / FPS, abs=0.05)
     frames = frames_of(path)
     assert frames.shape == (expected, 360, 480, 3)
-    # Frame 0: loop4's four gate frames, four separate orange blobs; nothing passed yet.
+    # Frame 0: loop4's four gate frames, four separate blobs of the gate colour; nothing passed yet.
     assert len(blobs(colour_mask(frames[0], GATE_COLOUR))) == 4
     assert colour_mask(frames[0], PASSED_COLOUR).sum() == 0
     # The last frame: gate 0's opening outlined green, inside one of the gate blobs.
@@ -141,3 +143,38 @@ def test_fleet_video_shows_every_drone_and_the_colliding_pair(tmp_path):
     # The collision: the pair ringed in magenta at the end, only in lqr-rigid's panel.
     assert colour_mask(right[-1], CONTACT_COLOUR).sum() > 80
     assert max(colour_mask(f, CONTACT_COLOUR).sum() for f in left) == 0
+
+
+@pytest.fixture(scope="module")
+def loop4_flight():
+    """minsnap-lqr through loop4's gate 0 (3 s) and a hovering LQR, on the same start."""
+    cfg = load_task_config("race", episode_s=3.0)
+    agents = make_controller_agents(["minsnap-lqr", "lqr-rigid"], QuadrotorParams.default())
+    return compare(agents, cfg, episodes=1, seed=0)
+
+
+def test_gate_passes_on_the_recorded_path_match_the_envs_count(loop4_flight):
+    flown, hover = loop4_flight
+    passes = gate_pass_samples(flown, 0)
+    assert flown.end_info["gates_passed"][0] == len(passes) == 1
+    # The sample after the pass is past gate 0's plane (x = 4 m north), the one before is not.
+    assert flown.position[passes[0] - 1, 0, 0] < 4.0 <= flown.position[passes[0], 0, 0]
+    assert len(gate_pass_samples(hover, 0)) == 0
+
+
+def test_race_plots_draw_the_track_and_hover_plots_do_not(loop4_flight, tmp_path):
+    rows = [{"agent": t.agent} for t in loop4_flight]
+    files = plot_all(loop4_flight, rows, tmp_path / "race", samples=1)
+    names = {f.name for f in files}
+    assert {"race_top_view.png", "race_speed.png"} <= names
+    top = imageio.imread(tmp_path / "race" / "race_top_view.png")[..., :3].astype(np.int64)
+    # loop4's 4 gates seen from above: the 2 side bars of each, the opening between them.
+    assert len(blobs(colour_mask(top, GATE_COLOUR, tol=30), min_px=30)) == 2 * 4
+    three_d = imageio.imread(tmp_path / "race" / "trajectories_3d.png")[..., :3]
+    assert colour_mask(three_d.astype(np.int64), GATE_COLOUR, tol=30).sum() > 500
+    cfg = load_task_config("hover", episode_s=0.2)
+    hover = compare(make_controller_agents(["lqr-rigid"], QuadrotorParams.default()), cfg, 1)
+    assert race_plots(hover, tmp_path, 1) == []  # no race world, no race plots
+    plot_trajectories_3d(hover, tmp_path / "hover_3d.png", 1)
+    three_d = imageio.imread(tmp_path / "hover_3d.png")[..., :3]
+    assert colour_mask(three_d.astype(np.int64), GATE_COLOUR, tol=30).sum() == 0

@@ -16,7 +16,6 @@ from typing import Any
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 from matplotlib.ticker import FuncFormatter
@@ -59,6 +58,21 @@ def _samples(traj: Trajectories, samples: int) -> np.ndarray:
     return np.arange(min(samples, traj.episodes))
 
 
+def _draw_targets_3d(ax, trajs: Sequence[Trajectories], samples: int) -> None:
+    """The targets (stars) of the sample episodes, or a moving one as a dashed path."""
+    targets = np.unique(
+        np.concatenate([t.target[:, _samples(t, samples)].reshape(-1, 3) for t in trajs]), axis=0
+    )
+    if len(targets) > 50:  # a moving target (track): the reference as a dashed line
+        ref = trajs[0].masked(trajs[0].target)
+        for j, i in enumerate(_samples(trajs[0], samples)):
+            label = "reference" if j == 0 else None
+            ax.plot(ref[:, i, 0], ref[:, i, 1], -ref[:, i, 2], "k--", lw=1.0, label=label)
+    else:
+        t = targets
+        ax.scatter(t[:, 0], t[:, 1], -t[:, 2], color="k", marker="*", s=60, label="target")
+
+
 def plot_trajectories_3d(
     trajs: Sequence[Trajectories], path, samples: int = 5, title: str = ""
 ) -> Path:
@@ -83,30 +97,10 @@ def plot_trajectories_3d(
             ax.scatter(p[0, 0], p[0, 1], -p[0, 2], color=color, marker="o", s=14)
             k = traj.length[i]
             ax.scatter(p[k, 0], p[k, 1], -p[k, 2], color=color, marker="x", s=24)
-    targets = np.unique(
-        np.concatenate([t.target[:, _samples(t, samples)].reshape(-1, 3) for t in trajs]), axis=0
-    )
-    if len(targets) > 50:  # a moving target (track): the reference as a dashed line
-        ref = trajs[0].masked(trajs[0].target)
-        for j, i in enumerate(_samples(trajs[0], samples)):
-            ax.plot(
-                ref[:, i, 0],
-                ref[:, i, 1],
-                -ref[:, i, 2],
-                "k--",
-                lw=1.0,
-                label="reference" if j == 0 else None,
-            )
-    else:
-        ax.scatter(
-            targets[:, 0],
-            targets[:, 1],
-            -targets[:, 2],
-            color="k",
-            marker="*",
-            s=60,
-            label="target",
-        )
+    from quadgym.evaluation.race_plots import draw_track_3d
+
+    if not draw_track_3d(ax, trajs[0]):  # a race draws episode 0's gates and obstacles
+        _draw_targets_3d(ax, trajs, samples)
     ax.set_xlabel("x (north) [m]")
     ax.set_ylabel("y (east) [m]")
     ax.set_zlabel("altitude -z [m]")
@@ -312,8 +306,11 @@ def plot_all(
         from quadgym.evaluation.fleet_plots import plot_fleet_top_view
 
         fleet = [plot_fleet_top_view(trajs, out / "fleet_top_view.png", 3, f"paths{suffix}")]
+    from quadgym.evaluation.race_plots import race_plots
+
     return [
         *fleet,
+        *race_plots(trajs, out, samples, suffix),  # a race: the track with the paths, speeds
         plot_trajectories_3d(trajs, out / "trajectories_3d.png", samples, f"trajectories{suffix}"),
         plot_axes_vs_time(trajs, out / "trajectories_axes.png", samples, f"per-axis error{suffix}"),
         plot_error_vs_time(
@@ -321,97 +318,3 @@ def plot_all(
         ),
         plot_summary(rows, out / "summary.png", f"summary{suffix}"),
     ]
-
-
-def _grid_matrix(rows, grid, agent: str, key: str) -> np.ndarray:
-    """``(len(axis0), len(axis1))`` values of ``key`` for ``agent`` (NaN where missing)."""
-    (a0, a1), out = grid.axes, np.full(grid.shape, np.nan)
-    for r in rows:
-        if r["agent"] == agent:
-            v = r.get(key)
-            i, j = a0.values.index(r["cell"][a0.param]), a1.values.index(r["cell"][a1.param])
-            out[i, j] = np.nan if v is None else v
-    return out
-
-
-def _heatmap(fig, ax, values, grid, title, fmt, cmap, vmin=None, vmax=None, text=None) -> None:
-    """``values`` coloured, ``text`` (default ``values``) written in each cell with ``fmt``
-    (a format string or a function of the value)."""
-    a0, a1 = grid.axes
-    text = values if text is None else text
-    im = ax.imshow(values, origin="lower", aspect="auto", cmap=cmap, vmin=vmin, vmax=vmax)
-    ax.set_xticks(range(len(a1.values)), [str(v) for v in a1.values])
-    ax.set_yticks(range(len(a0.values)), [str(v) for v in a0.values])
-    ax.set_xlabel(a1.param)
-    ax.set_ylabel(a0.param)
-    ax.set_title(title)
-    for (i, j), v in np.ndenumerate(text):
-        ax.text(
-            j,
-            i,
-            "n/a" if not np.isfinite(v) else fmt(v) if callable(fmt) else fmt.format(v),
-            ha="center",
-            va="center",
-            fontsize=8,
-            color="black",
-            bbox={"fc": "white", "alpha": 0.6, "lw": 0},
-        )
-    fig.colorbar(im, ax=ax, shrink=0.85)
-
-
-def plot_heatmaps(rows: Sequence[dict[str, Any]], grid, agent: str, path) -> Path:
-    """Success rate and median final error of one agent over a 2-D grid."""
-    fig = Figure(figsize=(11, 4.5), layout="constrained")
-    ax_s, ax_e = fig.subplots(1, 2)
-    success = _grid_matrix(rows, grid, agent, "success_rate")
-    error = _grid_matrix(rows, grid, agent, "final_error_median_m")
-    _heatmap(fig, ax_s, success, grid, "success rate", "{:.0%}", "RdYlGn", 0.0, 1.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        log_err = np.log10(np.where(error > 0, error, np.nan))
-    _heatmap(
-        fig,
-        ax_e,
-        log_err,
-        grid,
-        "median final error (colour: log10 of metres)",
-        format_length,
-        "viridis_r",
-        text=error,
-    )
-    fig.suptitle(agent)
-    return save_figure(fig, path)
-
-
-def plot_winner(cells: Sequence[dict[str, Any]], grid, path) -> Path:
-    """Best agent per cell of a 2-D grid (success, then median final error); ties listed."""
-    a0, a1 = grid.axes
-    agents = list(dict.fromkeys(a for c in cells for a in c["winners"]))
-    short = dict(zip(agents, agent_labels(agents)))
-    names = list(dict.fromkeys(" = ".join(c["winners"]) for c in cells))
-    index = np.full(grid.shape, np.nan)
-    fig = Figure(figsize=(1.6 * len(a1.values) + 3, 0.8 * len(a0.values) + 2), layout="constrained")
-    ax = fig.subplots()
-    for c in cells:
-        i, j = a0.values.index(c["cell"][a0.param]), a1.values.index(c["cell"][a1.param])
-        index[i, j] = names.index(" = ".join(c["winners"]))
-        text = "\n= ".join(short[a] for a in c["winners"])
-        ax.text(j, i, text, ha="center", va="center", fontsize=7)
-    cmap = ListedColormap([COLORS[k % len(COLORS)] for k in range(len(names))])
-    ax.imshow(
-        index,
-        origin="lower",
-        aspect="auto",
-        cmap=cmap,
-        alpha=0.45,
-        vmin=-0.5,
-        vmax=len(names) - 0.5,
-    )
-    ax.set_xticks(range(len(a1.values)), [str(v) for v in a1.values])
-    ax.set_yticks(range(len(a0.values)), [str(v) for v in a0.values])
-    ax.set_xlabel(a1.param)
-    ax.set_ylabel(a0.param)
-    ax.set_title("best agent per cell (success rate, then median final error)", fontsize=9)
-    renamed = [f"{short[a]} = {a}" for a in agents if short[a] != a]
-    if renamed:
-        fig.text(0.01, 0.0, "; ".join(renamed), fontsize=7, va="bottom", wrap=True)
-    return save_figure(fig, path)

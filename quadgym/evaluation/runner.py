@@ -281,7 +281,7 @@ def plot_results(plan: Plan, result: GridResult, log: Callable[[str], None] = pr
     if not req.plots:
         return errors
     try:
-        from quadgym.evaluation import plots
+        from quadgym.evaluation import grid_plots, plots
     except Exception as exc:  # e.g. a bad MPLBACKEND: no plot, the metrics stay complete
         log(f"warning: no plots: {one_line(exc)} (metrics are complete)")
         return [f"plots: {one_line(exc)}"]
@@ -315,11 +315,12 @@ def plot_results(plan: Plan, result: GridResult, log: Callable[[str], None] = pr
         for agent in dict.fromkeys(r["agent"] for r in result.rows):
             attempt(
                 f"heatmap {agent}",
-                lambda a=agent: plots.plot_heatmaps(
+                lambda a=agent: grid_plots.plot_heatmaps(
                     result.rows, grid, a, result.out / f"heatmap_{dir_name(a)}.png"
                 ),
             )
         attempt(
-            "winner.png", lambda: plots.plot_winner(result.winners, grid, result.out / "winner.png")
+            "winner.png",
+            lambda: grid_plots.plot_winner(result.winners, grid, result.out / "winner.png"),
         )
     return errors

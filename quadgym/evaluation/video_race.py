@@ -2,7 +2,7 @@
 
 Drawn once per episode from the recorded world (:func:`quadgym.evaluation.world.episode_track`,
 so a level-2 or level-3 episode shows its own track): every gate's frame at its pose (the
-four bars around the opening, in :data:`GATE_COLOUR`, numbered in passing order), the poles
+four bars around the opening, in ``race_plots.GATE_COLOUR``, numbered in passing order), the poles
 (cylinders) and the boxes in grey. Every frame: the vehicle and its trail, the openings of
 the gates passed in the current lap outlined in :data:`PASSED_COLOUR`, the next gate's
 opening dashed, and an overlay with the time, speed, gates passed of the race's total and
@@ -12,26 +12,12 @@ lap, and at the end the reason (a collision names the solid hit).
 from __future__ import annotations
 
 import numpy as np
-from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from quadgym.evaluation import world
+from quadgym.evaluation.race_plots import track_collections
 from quadgym.evaluation.video_scenes import Panel, Vehicles, enu, loops
 
-GATE_COLOUR = "#ff7f0e"  # tab:orange
 PASSED_COLOUR = "#2ca02c"  # tab:green
-OBSTACLE_COLOUR = "0.45"
-
-
-def _enu_polys(polys: np.ndarray) -> list[np.ndarray]:
-    """NED polygons ``(..., V, 3)`` as a list of east-north-up ``(V, 3)`` arrays."""
-    p = np.asarray(polys, dtype=np.float64).reshape(-1, *np.shape(polys)[-2:])
-    return [np.stack(enu(poly), axis=1) for poly in p]
-
-
-def pole_sides(bottom: np.ndarray, top: np.ndarray) -> np.ndarray:
-    """The side quads ``(P F, 4, 3)`` of poles from their rings ``(P, F + 1, 3)``."""
-    quads = np.stack([bottom[:, :-1], bottom[:, 1:], top[:, 1:], top[:, :-1]], axis=2)
-    return quads.reshape(-1, 4, 3)
 
 
 class RacePanel(Panel):
@@ -76,26 +62,13 @@ class RacePanel(Panel):
 
     def _draw_track(self, track) -> list:
         """Gate frames, pole sides and box faces as 3-D polygons; gate numbers."""
-        ax = self.ax
-        frames = Poly3DCollection(
-            _enu_polys(world.gate_frame_quads(track)),
-            facecolor=GATE_COLOUR,
-            edgecolor=GATE_COLOUR,
-            linewidth=0.5,
-        )
-        bottom, top = world.pole_rings(track)
-        corners = world.box_corners(track)
-        faces = corners[:, world.BOX_FACES] if len(corners) else np.zeros((0, 4, 3))
-        solids = np.concatenate([pole_sides(bottom, top), faces.reshape(-1, 4, 3)])
-        obstacles = Poly3DCollection(
-            _enu_polys(solids), facecolor=OBSTACLE_COLOUR, edgecolor="0.3", linewidth=0.3
-        )
-        ax.add_collection3d(obstacles)
-        ax.add_collection3d(frames)
+        frames, obstacles = track_collections(track, enu)
+        self.ax.add_collection3d(obstacles)
+        self.ax.add_collection3d(frames)
         labels = []
         for i, outline in enumerate(self.openings):
             e, n, u = enu(outline[1])  # a top corner of the opening
-            labels.append(ax.text(e[0], n[0], u[0] + 0.1, str(i), fontsize=7, color="0.2"))
+            labels.append(self.ax.text(e[0], n[0], u[0] + 0.1, str(i), fontsize=7, color="0.2"))
         return [frames, obstacles, *labels]
 
     def gates_passed(self, k: int) -> int:
