@@ -36,7 +36,8 @@ class Trajectories:
 
     Sample ``k`` is the state after ``k`` control steps (``k = 0``: after reset). Env ``i``
     ended after ``length[i]`` steps; samples ``k > length[i]`` (and actions ``k >= length[i]``)
-    are frozen copies of its last values (see :meth:`sample_mask`).
+    are frozen copies of its last values (see :meth:`sample_mask`). ``world`` holds the
+    task's ``episode_world`` at reset (env axis first), e.g. each race episode's own track.
     """
 
     agent: str

@@ -462,8 +462,9 @@ class RaceTask(Task):
 
     @classmethod
     def trajectory_meta(cls, cfg: TaskConfig) -> dict:
-        """The laps (gates per race = gates per lap x laps)."""
-        return {"laps": cfg.race.nominal_track.laps}
+        """Laps and the vehicle sphere: what a video or plot of the recorded world needs."""
+        rc = cfg.race
+        return {"laps": rc.nominal_track.laps, "vehicle_radius_m": rc.vehicle_radius_m}
 
     @classmethod
     def episode_metrics(cls, traj) -> dict[str, np.ndarray]:
