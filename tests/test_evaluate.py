@@ -26,13 +26,13 @@ from quadgym.evaluation import (
     compare,
     episode_metrics,
     make_env,
-    resolve_run,
     rollout,
 )
 from quadgym.evaluation import metrics as M
 from quadgym.evaluation.agents import Agent
 from quadgym.evaluation.baselines import make_controller_agents
 from quadgym.evaluation.grid import parse_axis
+from quadgym.runs import resolve_run
 
 PNGS = ("trajectories_3d.png", "trajectories_axes.png", "error_vs_time.png", "summary.png")
 ROW_FIELDS = (

@@ -15,7 +15,7 @@ import yaml
 
 from quadgym.config import to_dict
 from quadgym.dynamics import QuadrotorParams
-from quadgym.training.provenance import saved_config
+from quadgym.runs.provenance import saved_config
 
 BIN = Path(sys.executable).parent
 TINY = [

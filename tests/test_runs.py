@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 from quadgym.cli.train import main
+from quadgym.runs.rundir import check_model_zip, find_resume_point
 from quadgym.training import (
     RunDirError,
     RunLock,
@@ -23,7 +24,6 @@ from quadgym.training import (
     train,
 )
 from quadgym.training.callbacks import score
-from quadgym.training.rundir import check_model_zip, find_resume_point
 
 QT = str(Path(sys.executable).with_name("quadgym-train"))
 SETS = [

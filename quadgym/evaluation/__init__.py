@@ -5,7 +5,7 @@ work is :func:`resolve` (an :class:`EvalRequest` into a checked plan), :func:`ru
 :func:`report`. See docs/evaluation.md.
 """
 
-from quadgym.evaluation.agents import Agent, ObsNormalizer, PPOAgent, resolve_run
+from quadgym.evaluation.agents import Agent, ObsNormalizer, PPOAgent
 from quadgym.evaluation.baselines import (
     CONTROLLERS,
     ControllerAgent,
@@ -40,7 +40,6 @@ __all__ = [
     "plot_results",
     "report",
     "resolve",
-    "resolve_run",
     "rollout",
     "run_plan",
     "summarize",

@@ -57,7 +57,7 @@ class LoadedPolicy:
     """A run ready to export: the agent, its files, a 1-env training env and the source."""
 
     agent: Any  # quadgym.evaluation.PPOAgent
-    files: Any  # quadgym.evaluation.agents.RunFiles
+    files: Any  # quadgym.runs.RunFiles
     env: Any  # QuadVectorEnv(num_envs=1) of the training config
     source: dict[str, Any]
 
@@ -75,7 +75,8 @@ def load_policy(run: str | os.PathLike, best: bool = False) -> LoadedPolicy:
         ExportError: no config.yaml, statistics or a policy that cannot be exported.
     """
     from quadgym.envs.vector import QuadVectorEnv
-    from quadgym.evaluation.agents import PPOAgent, resolve_run
+    from quadgym.evaluation.agents import PPOAgent
+    from quadgym.runs.files import resolve_run
     from quadgym.tasks import get_task
 
     files = resolve_run(run, best)

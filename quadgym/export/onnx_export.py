@@ -138,7 +138,7 @@ def export_policy(
 
     Args:
         run: run directory, its ``best/`` or a model ``.zip``
-            (:func:`~quadgym.evaluation.agents.resolve_run`); ``config.yaml`` is required.
+            (:func:`~quadgym.runs.resolve_run`); ``config.yaml`` is required.
         out: the ``.onnx`` path; the sidecar is written next to it (``policy.json``).
         best: export ``best/best_model.zip``.
         opset: ONNX opset version.

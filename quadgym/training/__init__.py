@@ -1,17 +1,18 @@
 """PPO training of a quadgym task, in four parts.
 
 * :mod:`~quadgym.training.settings` - the train config schema (``env``/``ppo``/``train``);
-* :mod:`~quadgym.training.rundir` - the run directory: layout, lock, atomic saves, resume point;
+* :mod:`~quadgym.training.resume` - the config a resumed run trains with;
 * :mod:`~quadgym.training.callbacks` - periodic evaluation (the one rollout of
   :mod:`quadgym.evaluation`), checkpoints, a clean stop;
 * :mod:`~quadgym.training.loop` - :func:`train`, top to bottom.
 
-The run directory contract and the interruption guarantees are in ``docs/runs.md``.
+The run directory it writes is :mod:`quadgym.runs` (shared with evaluation and export; its
+names are re-exported here for ``train()`` callers); the contract and the interruption
+guarantees are in ``docs/runs.md``.
 """
 
-from quadgym.training.loop import Interrupted, TrainResult, exit_code, make_vec_env, train
-from quadgym.training.provenance import RESUMABLE, resume_config
-from quadgym.training.rundir import (
+from quadgym.runs.provenance import RESUMABLE
+from quadgym.runs.rundir import (
     RunDirError,
     RunLock,
     atomic_save_model,
@@ -23,6 +24,8 @@ from quadgym.training.rundir import (
     saved_num_timesteps,
     write_json,
 )
+from quadgym.training.loop import Interrupted, TrainResult, exit_code, make_vec_env, train
+from quadgym.training.resume import resume_config
 from quadgym.training.settings import (
     ACTIVATIONS,
     DEFAULT_CONFIG,

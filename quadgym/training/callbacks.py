@@ -20,7 +20,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from quadgym.evaluation.agents import ObsNormalizer, PPOAgent
 from quadgym.evaluation.metrics import training_summary
 from quadgym.evaluation.rollout import rollout
-from quadgym.training.rundir import atomic_save_model, atomic_save_vecnormalize, write_json
+from quadgym.runs.rundir import atomic_save_model, atomic_save_vecnormalize, write_json
 
 ROW_KEYS = (
     "timesteps",

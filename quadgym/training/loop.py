@@ -34,9 +34,8 @@ from pathlib import Path
 from typing import Any
 
 from quadgym.config import atomic_write_text, check_writable, dump_yaml
-from quadgym.training import segment
-from quadgym.training.provenance import check_config_matches_model, config_record
-from quadgym.training.rundir import (
+from quadgym.runs.provenance import check_config_matches_model, config_record
+from quadgym.runs.rundir import (
     EVALUATIONS,
     RunDirError,
     RunLock,
@@ -48,6 +47,7 @@ from quadgym.training.rundir import (
     read_json,
     write_json,
 )
+from quadgym.training import segment
 from quadgym.training.settings import TrainConfig
 from quadgym.training.signals import Interrupted, StopSignals
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from quadgym.training.rundir import find_resume_point, read_json, saved_num_timesteps
+from quadgym.runs.rundir import find_resume_point, read_json, saved_num_timesteps
 from quadgym.training.settings import TrainConfig
 
 

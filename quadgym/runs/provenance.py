@@ -2,8 +2,9 @@
 
 * :func:`config_record`: the resolved config, as ``config.yaml`` stores it and as every saved
   ``model.zip`` carries it (``quadgym_config`` in SB3's ``data``), vehicle included;
-* :data:`RESUMABLE`: the settings a resume really applies; :func:`resume_config` refuses any
-  other change, naming it (it would be recorded in config.yaml and not take effect);
+* :data:`RESUMABLE`: the settings a resume really applies;
+  :func:`quadgym.training.resume.resume_config` refuses any other change, naming it (it would
+  be recorded in config.yaml and not take effect);
 * :func:`check_config_matches_model`: a config.yaml that disagrees with its model (edited by
   hand) is refused by resume, evaluate and export alike.
 """
@@ -17,8 +18,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from quadgym.config import ConfigError, deep_merge, load_yaml, to_dict
-from quadgym.training.rundir import RunDirError
+from quadgym.config import to_dict
+from quadgym.runs.rundir import RunDirError
 
 # What a resume really applies (docs/runs.md "Resume"); any other change of a run's config
 # would be recorded in config.yaml but not take effect (the saved model, its normalization
@@ -62,33 +63,6 @@ def config_record(cfg) -> dict[str, Any]:
     if not data["curriculum"]:  # written only when there is one
         del data["curriculum"]
     return data
-
-
-def resume_config(run_dir: str | os.PathLike, overrides: Mapping[str, Any]):
-    """The stored ``config.yaml`` of a run with the overrides a resume applies
-    (:data:`~quadgym.training.settings.RESUMABLE`); any other change is refused, naming it."""
-    from quadgym.training.settings import build_train_config
-
-    run_dir = Path(run_dir)
-    path = run_dir / "config.yaml"
-    if not run_dir.is_dir():
-        raise ConfigError(f"--resume {run_dir}: no such run directory")
-    if not path.is_file():
-        raise ConfigError(
-            f"--resume {run_dir}: no config.yaml there (not a quadgym run, or its set-up never "
-            "finished: start it afresh with --run-dir)"
-        )
-    stored = build_train_config(load_yaml(path))
-    cfg = build_train_config(deep_merge(to_dict(stored), overrides))
-    changed = unresumable(to_dict(stored), to_dict(cfg))
-    if changed:
-        key, old, new = changed[0]
-        raise ConfigError(
-            f"{key}: a resume cannot change it ({old!r} -> {new!r}: the run was "
-            f"trained with {old!r}); a resume changes only {', '.join(RESUMABLE)}",
-            key,
-        )
-    return cfg
 
 
 def saved_config(model_zip: str | os.PathLike) -> dict[str, Any] | None:
