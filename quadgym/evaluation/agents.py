@@ -25,7 +25,7 @@ from quadgym.config import load_yaml
 from quadgym.runs.files import RunFiles, resolve_run
 from quadgym.runs.provenance import check_config_matches_model
 from quadgym.runs.rundir import RunDirError
-from quadgym.tasks.config import TaskConfig
+from quadgym.tasks.config import TaskConfig, resolve_vehicle_section
 
 
 class Agent:
@@ -158,7 +158,6 @@ class PPOAgent(Agent):
         from stable_baselines3 import PPO
 
         from quadgym.envs import load_task_config
-        from quadgym.training.settings import resolve_vehicle
 
         files = resolve_run(run_dir, best)
         run_config: dict[str, Any] = {}
@@ -171,7 +170,7 @@ class PPOAgent(Agent):
                 raise ValueError(str(exc)) from None
             if "env" in run_config:
                 task_config = load_task_config(config=run_config["env"])
-                vehicle = resolve_vehicle(run_config.get("vehicle"), task_config)
+                vehicle = resolve_vehicle_section(run_config.get("vehicle"), task_config)
         else:
             warnings.warn(
                 f"{files.run_dir} has no config.yaml: the policy's task config is "

@@ -42,8 +42,7 @@ from quadgym.evaluation.grid import (
 )
 from quadgym.evaluation.request import EvalRequest
 from quadgym.options import check_options
-from quadgym.tasks.config import TaskConfig, packaged_defaults
-from quadgym.training.settings import check_episode_steps
+from quadgym.tasks.config import TaskConfig, check_episode_steps, packaged_defaults
 
 BYTES_PER_SAMPLE = (4 * 3 + 2 * 4) * 8  # recorded floats per env and step (rollout.Trajectories)
 

@@ -32,10 +32,9 @@ from quadgym.config import (
     load_yaml,
     parse_overrides,
     resolve_config_path,
-    to_dict,
 )
 from quadgym.dynamics import QuadrotorParams
-from quadgym.tasks.config import TaskConfig
+from quadgym.tasks.config import TaskConfig, check_episode_steps, resolve_vehicle_section
 from quadgym.training import curriculum
 from quadgym.training.curriculum import CurriculumStage
 
@@ -322,40 +321,6 @@ def resolve_env(section: Any) -> TaskConfig:
     return cfg
 
 
-MAX_EPISODE_STEPS = 10_000_000  # control steps; an episode's arrays are allocated per step
-
-
-def check_episode_steps(cfg: TaskConfig) -> None:
-    """The episode must be a finite, allocatable number of control steps."""
-    steps = cfg.episode_s * cfg.control_hz
-    check(
-        math.isfinite(steps) and 1 <= steps <= MAX_EPISODE_STEPS,
-        "episode_s",
-        f"between 1 and {MAX_EPISODE_STEPS} control steps long (episode_s x control_hz = "
-        f"{cfg.episode_s:g} x {cfg.control_hz:g})",
-        cfg.episode_s,
-    )
-
-
-def resolve_vehicle(section: Any, env: TaskConfig) -> QuadrotorParams:
-    """The run's vehicle by value: a complete ``vehicle`` section (as a run's config.yaml
-    stores it) as it is, else its fields (``--set vehicle.mass_kg=2``) over the file named by
-    ``env.vehicle``, which is read now, once; ``env.vehicle`` stays as provenance."""
-    if section is None:
-        section = {}
-    if not isinstance(section, Mapping):
-        raise ConfigError(
-            f"vehicle: expected a mapping of QuadrotorParams fields, got {section!r}", "vehicle"
-        )
-    if {f.name for f in dataclasses.fields(QuadrotorParams)} <= set(section):
-        return from_dict(QuadrotorParams, section, prefix="vehicle")
-    try:
-        base = to_dict(QuadrotorParams.from_yaml(env.vehicle))
-    except (ValueError, OSError) as exc:
-        raise ConfigError(f"env.vehicle: {exc}", "env.vehicle") from None
-    return from_dict(QuadrotorParams, deep_merge(base, section), prefix="vehicle")
-
-
 def build_train_config(data: Mapping[str, Any]) -> TrainConfig:
     """Mapping with ``env``/``ppo``/``train`` sections -> validated TrainConfig."""
     if not isinstance(data, Mapping):
@@ -373,7 +338,7 @@ def build_train_config(data: Mapping[str, Any]) -> TrainConfig:
         ppo=from_dict(PPOConfig, data.get("ppo") or {}, prefix="ppo"),
         train=from_dict(TrainSettings, data.get("train") or {}, prefix="train"),
         curriculum=curriculum.parse_stages(data.get("curriculum")),
-        vehicle=resolve_vehicle(data.get("vehicle"), env),
+        vehicle=resolve_vehicle_section(data.get("vehicle"), env),
     )
     curriculum.check_stages(cfg.env, cfg.curriculum, cfg.vehicle)
     return cfg
@@ -409,5 +374,4 @@ __all__ = [
     "load_train_config",
     "make_schedule",
     "resolve_env",
-    "resolve_vehicle",
 ]
