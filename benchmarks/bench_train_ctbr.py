@@ -17,7 +17,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_train_hover
 
-from quadgym.config import atomic_write_bytes
+from quadgym.files import atomic_write_bytes
 
 
 def plot_curves(curves: dict[str, list[dict]], path: str, title: str) -> None:

@@ -17,9 +17,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from quadgym.cli.common import UsageError, run_main
-from quadgym.config import atomic_write_bytes, deep_merge, parse_overrides
+from quadgym.config import deep_merge, parse_overrides
 from quadgym.envs import QuadVectorEnv, load_task_config
 from quadgym.export import OnnxPolicy
+from quadgym.files import atomic_write_bytes
 from quadgym.options import OptionParser, option, set_option
 
 

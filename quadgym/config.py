@@ -21,6 +21,11 @@ from typing import Any, TypeVar
 
 import yaml
 
+# Their home is quadgym.files; kept importable from here for evaluation/video.py and
+# report/page.py, which still import them from quadgym.config.
+from quadgym.files import atomic_write_text as atomic_write_text
+from quadgym.files import file_mode as file_mode
+
 T = TypeVar("T")
 
 _EXPONENT_NUMBER = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+")
@@ -84,24 +89,6 @@ def check_number(
         for op, b in bounds
     )
     check(ok, key, f"a finite number {allowed}".rstrip(), value)
-
-
-def unique_dir(base: str | os.PathLike, create: bool = True) -> Path:
-    """``base``, else ``base-2``, ``base-3``, ... : the first that does not exist, created
-    atomically (two processes started in the same second get different directories)."""
-    base = Path(base)
-    path, k = base, 1
-    while True:
-        try:
-            if not create:
-                if not path.exists():
-                    return path
-                raise FileExistsError
-            path.mkdir(parents=True, exist_ok=False)
-            return path
-        except FileExistsError:
-            k += 1
-            path = base.with_name(f"{base.name}-{k}")
 
 
 def check_writable(path: str | os.PathLike, what: str = "directory") -> Path:
@@ -369,37 +356,6 @@ def deep_merge(base: Mapping[str, Any], update: Mapping[str, Any]) -> dict[str, 
         else:
             out[key] = value
     return out
-
-
-def atomic_write_text(path: str | os.PathLike, text: str) -> None:
-    """Write ``text`` to ``path`` via a temp file + rename, so no half-written file remains."""
-    atomic_write_bytes(path, text.encode("utf-8"))
-
-
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (same-directory temp file, fsync, rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        os.fchmod(fd, file_mode())  # mkstemp makes 0600; give the usual file mode
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def file_mode() -> int:
-    """The mode a newly created file gets (``0o666`` less the umask); temp files made by
-    ``mkstemp`` (``0600``) get it before they are renamed into place."""
-    mask = os.umask(0)
-    os.umask(mask)
-    return 0o666 & ~mask
 
 
 def dump_yaml(obj: Any) -> str:

@@ -8,8 +8,9 @@ import stat
 
 import pytest
 
-from quadgym.config import ConfigError, atomic_write_bytes, atomic_write_text, parse_overrides
+from quadgym.config import ConfigError, parse_overrides
 from quadgym.envs import load_task_config
+from quadgym.files import atomic_write_bytes, atomic_write_text
 
 
 def test_unknown_nested_key_is_named_with_its_path():

@@ -18,8 +18,8 @@ ROOT = Path(__file__).resolve().parents[1] / "quadgym"
 
 # Lowest layer first: {part: top-level names under quadgym/ (package or module)}.
 LAYERS: list[dict[str, set[str]]] = [
-    # ConfigError, YAML <-> dataclasses, the option parser, optional-extra messages: used by all
-    {"foundation": {"config", "extras", "options"}},
+    # ConfigError, YAML <-> dataclasses, atomic files, the option parser, optional extras
+    {"foundation": {"config", "extras", "files", "options"}},
     {"dynamics": {"dynamics"}},
     {"world": {"disturbances", "sensors", "geometry", "fleet"}},
     # controllers read the dynamics and the observation layout, never a task's internals
@@ -105,6 +105,9 @@ def violations(path: Path, source: str | None = None) -> list[str]:
             continue
         there = part_of(target)
         if there == here:
+            continue
+        if here is None or there is None:
+            out.append(f"{where}: place {target if here else module} in LAYERS")
             continue
         if RANK[there] > RANK[here]:
             out.append(f"{where}: {here} imports the higher layer {there}")

@@ -21,9 +21,9 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 from matplotlib.ticker import FuncFormatter
 
-from quadgym.config import atomic_write_bytes
 from quadgym.evaluation.labels import AGENT_COLORS, agent_labels, format_length, length_unit
 from quadgym.evaluation.rollout import Trajectories
+from quadgym.files import atomic_write_bytes
 
 COLORS = AGENT_COLORS  # tab10, the report's agent colours too
 AXIS_LABELS = ("x (north) [m]", "y (east) [m]", "z (down) [m]")

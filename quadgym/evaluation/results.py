@@ -1,6 +1,6 @@
 """Writing evaluation results: ``metrics.json``, ``metrics.csv``, the text tables, winners.
 
-Every file is written atomically (:func:`quadgym.config.atomic_write_text`), so an
+Every file is written atomically (:func:`quadgym.files.atomic_write_text`), so an
 interrupted or failed run leaves either the previous or the new complete file. Non-finite
 numbers become ``null`` in JSON and ``nan`` in CSV.
 """
@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from quadgym.config import atomic_write_bytes, atomic_write_text
+from quadgym.files import atomic_write_bytes, atomic_write_text
 from quadgym.tasks import get_task
 
 TABLE = (  # (column title, row key, format)

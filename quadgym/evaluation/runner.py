@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from quadgym.config import ConfigError, check_writable, to_dict, unique_dir
+from quadgym.config import ConfigError, check_writable, to_dict
 from quadgym.evaluation import metrics as metrics_mod
 from quadgym.evaluation.baselines import make_controller_agents
 from quadgym.evaluation.experiment import (
@@ -39,6 +39,7 @@ from quadgym.evaluation.results import (
     write_metrics,
 )
 from quadgym.evaluation.rollout import compare
+from quadgym.files import unique_dir
 
 
 @dataclass

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from quadgym.config import atomic_write_bytes
+from quadgym.files import atomic_write_bytes
 
 # SB3 MlpPolicy activations quadgym configs allow (ppo.policy_kwargs.activation_fn), by the
 # torch class name; each has a closed form the code generators write (torch.nn docs).

@@ -16,12 +16,12 @@ import numpy as np
 
 from quadgym.config import (
     ConfigError,
-    atomic_write_text,
     dump_yaml,
     from_dict,
     load_yaml,
     resolve_config_path,
 )
+from quadgym.files import atomic_write_text
 from quadgym.geometry.distance import box_sdf, min_along_segments
 from quadgym.geometry.shapes import Box, Gate, Pole, StartPose, rot_z
 

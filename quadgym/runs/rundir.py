@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from quadgym.config import atomic_write_bytes, atomic_write_text, unique_dir
+from quadgym.files import atomic_write_bytes, atomic_write_text, unique_dir
 
 LOCK_FILE = "run.lock"
 EVALUATIONS = "evaluations.json"

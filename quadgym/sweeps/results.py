@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-from quadgym.config import atomic_write_bytes, atomic_write_text
+from quadgym.files import atomic_write_bytes, atomic_write_text
 from quadgym.sweeps.spec import SweepSpec
 from quadgym.sweeps.trial import SUCCESS_LEVEL
 

@@ -22,7 +22,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from quadgym.config import ConfigError, atomic_write_text, load_yaml
+from quadgym.config import ConfigError, load_yaml
+from quadgym.files import atomic_write_text
 from quadgym.sweeps.spec import SweepSpec, build_sweep
 from quadgym.sweeps.trial import run_trial, trial_name
 

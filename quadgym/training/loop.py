@@ -33,7 +33,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from quadgym.config import atomic_write_text, check_writable, dump_yaml
+from quadgym.config import check_writable, dump_yaml
+from quadgym.files import atomic_write_text
 from quadgym.runs.provenance import check_config_matches_model, config_record
 from quadgym.runs.rundir import (
     EVALUATIONS,
