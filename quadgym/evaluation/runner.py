@@ -282,7 +282,7 @@ def plot_results(plan: Plan, result: GridResult, log: Callable[[str], None] = pr
     if not req.plots:
         return errors
     try:
-        from quadgym.evaluation import plots
+        from quadgym.evaluation import grid_plots, plots
     except Exception as exc:  # e.g. a bad MPLBACKEND: no plot, the metrics stay complete
         log(f"warning: no plots: {one_line(exc)} (metrics are complete)")
         return [f"plots: {one_line(exc)}"]
@@ -310,17 +310,18 @@ def plot_results(plan: Plan, result: GridResult, log: Callable[[str], None] = pr
     if grid is not None and len(grid.axes) == 1:
         attempt(
             "sweep.png",
-            lambda: plots.plot_sweep(result.rows, grid.params[0], result.out / "sweep.png"),
+            lambda: grid_plots.plot_sweep(result.rows, grid.params[0], result.out / "sweep.png"),
         )
     if grid is not None and len(grid.axes) == 2:
         for agent in dict.fromkeys(r["agent"] for r in result.rows):
             attempt(
                 f"heatmap {agent}",
-                lambda a=agent: plots.plot_heatmaps(
+                lambda a=agent: grid_plots.plot_heatmaps(
                     result.rows, grid, a, result.out / f"heatmap_{dir_name(a)}.png"
                 ),
             )
         attempt(
-            "winner.png", lambda: plots.plot_winner(result.winners, grid, result.out / "winner.png")
+            "winner.png",
+            lambda: grid_plots.plot_winner(result.winners, grid, result.out / "winner.png"),
         )
     return errors

@@ -33,7 +33,14 @@ from quadgym.sensors import imu
 from quadgym.tasks import rewards
 from quadgym.tasks.actions import build_action_mode
 from quadgym.tasks.config import TaskConfig
-from quadgym.tasks.core import norm3, physics_step, rotation_rows, velocity_world
+from quadgym.tasks.core import (
+    current_target,
+    norm3,
+    physics_step,
+    rotation_rows,
+    sample_start,
+    velocity_world,
+)
 from quadgym.tasks.observation import ObservationLayout, ObsInputs, observation_components
 from quadgym.tasks.state import TaskState, scatter
 
@@ -50,14 +57,6 @@ class StepResult(NamedTuple):
     observation: np.ndarray
     reward: np.ndarray
     code: np.ndarray
-
-
-def current_target(targets: np.ndarray, index: np.ndarray, k: int) -> np.ndarray:
-    """Current target rows ``(3, N)`` of ``targets`` ``(K, 3, N)`` (index clipped to K - 1)."""
-    if k == 1:
-        return targets[0]
-    i = np.minimum(index, k - 1)
-    return targets[i, :, np.arange(targets.shape[2])].T
 
 
 class Task:
@@ -396,17 +395,3 @@ class Task:
         """(velocity relative to the target, extra ObsInputs fields): the target is at rest
         here; a moving target (``track.py``) subtracts its velocity and adds its terms."""
         return vel, {}
-
-
-def sample_start(rng, n: int, home: np.ndarray, init, params: QuadrotorParams) -> np.ndarray:
-    """``(16, n)`` uniform start around ``home`` (3, 1); rotors at hover speed."""
-    X = np.empty((S.STATE_DIM, n))
-    u = rng.uniform(-1.0, 1.0, size=(12, n))
-    X[S.POSITION] = home + init.position_m * u[0:3]
-    X[S.PHI] = init.attitude_rad * u[3]
-    X[S.THETA] = init.attitude_rad * u[4]
-    X[S.PSI] = init.yaw_rad * u[5]
-    X[S.BODY_VELOCITY] = init.velocity_m_s * u[6:9]
-    X[S.BODY_RATES] = init.body_rate_rad_s * u[9:12]
-    X[S.ROTORS] = params.omega_hover_rad_s
-    return X

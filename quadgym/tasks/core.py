@@ -88,6 +88,14 @@ def pick(queue: np.ndarray, delay: np.ndarray) -> np.ndarray:
     return queue[delay, :, np.arange(queue.shape[2])].T
 
 
+def current_target(targets: np.ndarray, index: np.ndarray, k: int) -> np.ndarray:
+    """Current target rows ``(3, N)`` of ``targets`` ``(K, 3, N)`` (index clipped to K - 1)."""
+    if k == 1:
+        return targets[0]
+    i = np.minimum(index, k - 1)
+    return targets[i, :, np.arange(targets.shape[2])].T
+
+
 def physics_step(dynamics, x: np.ndarray, cmd, d, coeffs) -> tuple[np.ndarray, np.ndarray | None]:
     """One physics step; a non-finite env is zeroed and flagged ``(N,)`` bool (None when every
     env stayed finite): reported by the task as ``nonfinite``, never warned or observed."""
@@ -99,3 +107,17 @@ def physics_step(dynamics, x: np.ndarray, cmd, d, coeffs) -> tuple[np.ndarray, n
     nonfinite = ~np.isfinite(x).all(axis=0)
     x[:, nonfinite] = np.nan_to_num(x[:, nonfinite], nan=0.0, posinf=0.0, neginf=0.0)
     return x, nonfinite
+
+
+def sample_start(rng, n: int, home: np.ndarray, init, params: QuadrotorParams) -> np.ndarray:
+    """``(16, n)`` uniform start around ``home`` (3, 1); rotors at hover speed."""
+    X = np.empty((S.STATE_DIM, n))
+    u = rng.uniform(-1.0, 1.0, size=(12, n))
+    X[S.POSITION] = home + init.position_m * u[0:3]
+    X[S.PHI] = init.attitude_rad * u[3]
+    X[S.THETA] = init.attitude_rad * u[4]
+    X[S.PSI] = init.yaw_rad * u[5]
+    X[S.BODY_VELOCITY] = init.velocity_m_s * u[6:9]
+    X[S.BODY_RATES] = init.body_rate_rad_s * u[9:12]
+    X[S.ROTORS] = params.omega_hover_rad_s
+    return X
