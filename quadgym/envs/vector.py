@@ -36,6 +36,28 @@ RESET_OPTIONS = ("reset_mask",)
 __all__ = ["QuadVectorEnv", "load_task_config"]
 
 
+def _check_arguments(num_envs, render_mode) -> None:
+    """ValueError for a bad ``num_envs`` or ``render_mode`` (a missing display included)."""
+    if not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
+        raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+    if render_mode not in (None, "rgb_array", "human"):
+        raise ValueError(f"render_mode must be None, 'rgb_array' or 'human', got {render_mode!r}")
+    if render_mode == "human":
+        check_display()  # fail at construction, not at the first step
+
+
+def _configure(task: str, config, vehicle, plant, overrides: dict):
+    """``(task config, interface vehicle, simulated vehicle)`` of the constructor's arguments."""
+    if isinstance(vehicle, (str, os.PathLike)):
+        overrides = {**overrides, "vehicle": str(vehicle)}
+    cfg = load_task_config(task, config, **overrides)
+    if vehicle is None:
+        params = QuadrotorParams.from_yaml(cfg.vehicle)
+    else:
+        params = resolve_vehicle(vehicle, cfg.vehicle)
+    return cfg, params, params if plant is None else resolve_vehicle(plant, params, "plant")
+
+
 def _autoreset_mode(value) -> AutoresetMode:
     if isinstance(value, AutoresetMode):
         return value
@@ -102,23 +124,9 @@ class QuadVectorEnv(gym.vector.VectorEnv):
         render_envs: Sequence[int] | str = (0,),
         **overrides,
     ) -> None:
-        if not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
-            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
-        if render_mode not in (None, "rgb_array", "human"):
-            raise ValueError(
-                f"render_mode must be None, 'rgb_array' or 'human', got {render_mode!r}"
-            )
-        if render_mode == "human":
-            check_display()  # fail at construction, not at the first step
+        _check_arguments(num_envs, render_mode)
         mode = _autoreset_mode(autoreset_mode)
-        if isinstance(vehicle, (str, os.PathLike)):
-            overrides = {**overrides, "vehicle": str(vehicle)}
-        self.cfg = load_task_config(task, config, **overrides)
-        if vehicle is None:
-            self.params = QuadrotorParams.from_yaml(self.cfg.vehicle)
-        else:
-            self.params = resolve_vehicle(vehicle, self.cfg.vehicle)
-        self.plant = self.params if plant is None else resolve_vehicle(plant, self.params, "plant")
+        self.cfg, self.params, self.plant = _configure(task, config, vehicle, plant, overrides)
         self.num_envs = int(num_envs)
         self.render_mode = render_mode
         self.autoreset_mode = mode
@@ -140,20 +148,23 @@ class QuadVectorEnv(gym.vector.VectorEnv):
         self._max_episode_steps = max_episode_steps
         self.max_steps = _step_limit(self.cfg.max_steps, max_episode_steps)
         self.num_targets = self.task_core.num_targets
-        self.observation_layout = self.task_core.layout
-        self.observation_names = list(self.observation_layout.names)
-        layout = self.observation_layout
+        self._set_spaces(self.task_core.layout)
+        self.render_envs = render_envs
+        self._state: TaskState | None = None  # None before reset
+        self._autoreset = np.zeros(self.num_envs, dtype=bool)
+        self._np_random, self._np_random_seed = seeding.np_random()
+        self._renderer = None
+
+    def _set_spaces(self, layout) -> None:
+        """Observation layout and the single and batched spaces (actions in [-1, 1])."""
+        self.observation_layout = layout
+        self.observation_names = list(layout.names)
         self.single_observation_space = gym.spaces.Box(
             layout.low, layout.high, (layout.dim,), np.float32
         )
         self.single_action_space = gym.spaces.Box(-1.0, 1.0, (4,), np.float32)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
-        self.render_envs = render_envs
-        self._state: TaskState | None = None  # None before reset
-        self._autoreset = np.zeros(self.num_envs, dtype=bool)
-        self._np_random, self._np_random_seed = seeding.np_random()
-        self._renderer = None
 
     # ------------------------------------------------------------------ public state
     @property

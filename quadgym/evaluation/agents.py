@@ -157,35 +157,9 @@ class PPOAgent(Agent):
         """
         from stable_baselines3 import PPO
 
-        from quadgym.envs import load_task_config
-
         files = resolve_run(run_dir, best)
-        run_config: dict[str, Any] = {}
-        task_config = vehicle = None
-        if files.config is not None:
-            run_config = load_yaml(files.config)
-            try:
-                check_config_matches_model(run_config, files.model, str(files.config))
-            except RunDirError as exc:
-                raise ValueError(str(exc)) from None
-            if "env" in run_config:
-                task_config = load_task_config(config=run_config["env"])
-                vehicle = resolve_vehicle_section(run_config.get("vehicle"), task_config)
-        else:
-            warnings.warn(
-                f"{files.run_dir} has no config.yaml: the policy's task config is "
-                "unknown, only the observation size is checked",
-                stacklevel=2,
-            )
-        normalizer = None
-        if files.vecnormalize is not None:
-            normalizer = ObsNormalizer.from_pickle(files.vecnormalize)
-        elif files.config is not None and _normalized_obs(run_config) and not allow_unnormalized:
-            raise FileNotFoundError(
-                f"{files.config} has train.normalize_obs: true but "
-                f"{files.model.parent / 'vecnormalize.pkl'} is missing; without it the policy "
-                "sees raw observations (allow with --allow-unnormalized)"
-            )
+        run_config, task_config, vehicle = _read_run_config(files)
+        normalizer = _saved_normalizer(files, run_config, allow_unnormalized)
         try:
             model = PPO.load(str(files.model), device=device)
         except Exception as exc:  # zipfile, pickle, torch: a corrupt or foreign model file
@@ -263,3 +237,43 @@ def _normalized_obs(run_config: dict[str, Any]) -> bool:
     """``train.normalize_obs`` of a quadgym-train config (its default is true)."""
     train = run_config.get("train") or {}
     return bool(train.get("normalize_obs", True)) if isinstance(train, dict) else True
+
+
+def _read_run_config(files: RunFiles) -> tuple[dict[str, Any], TaskConfig | None, Any]:
+    """``(config.yaml as a dict, its TaskConfig, its vehicle)`` of a run; ``({}, None, None)``
+    with a warning when it has none. A config.yaml that disagrees with its model is a
+    ValueError."""
+    from quadgym.envs import load_task_config
+
+    if files.config is None:
+        warnings.warn(
+            f"{files.run_dir} has no config.yaml: the policy's task config is "
+            "unknown, only the observation size is checked",
+            stacklevel=3,  # the caller of PPOAgent.from_run
+        )
+        return {}, None, None
+    run_config = load_yaml(files.config)
+    try:
+        check_config_matches_model(run_config, files.model, str(files.config))
+    except RunDirError as exc:
+        raise ValueError(str(exc)) from None
+    if "env" not in run_config:
+        return run_config, None, None
+    task_config = load_task_config(config=run_config["env"])
+    return run_config, task_config, resolve_vehicle_section(run_config.get("vehicle"), task_config)
+
+
+def _saved_normalizer(
+    files: RunFiles, run_config: dict[str, Any], allow_unnormalized: bool
+) -> ObsNormalizer | None:
+    """The run's saved observation transform; a run that normalized observations but lost
+    its statistics is refused unless ``allow_unnormalized``."""
+    if files.vecnormalize is not None:
+        return ObsNormalizer.from_pickle(files.vecnormalize)
+    if files.config is not None and _normalized_obs(run_config) and not allow_unnormalized:
+        raise FileNotFoundError(
+            f"{files.config} has train.normalize_obs: true but "
+            f"{files.model.parent / 'vecnormalize.pkl'} is missing; without it the policy "
+            "sees raw observations (allow with --allow-unnormalized)"
+        )
+    return None

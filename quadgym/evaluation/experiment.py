@@ -306,42 +306,13 @@ def estimate_memory_bytes(plan: Plan) -> int:
 
 def resolve(req: EvalRequest, warn: Callable[[str], None] = print) -> Plan:
     """Check a request completely and resolve it (RequestError names the bad option)."""
-    from quadgym.evaluation.baselines import expand_controllers
-
-    try:
-        check_options(req)
-    except ConfigError as exc:
-        raise RequestError(exc.key, str(exc).removeprefix(f"{exc.key}: ")) from exc
-    if req.video:  # before any rollout: the MP4s come after the metrics of each cell
-        from quadgym.extras import MissingExtra, require
-
-        try:
-            require("video", "--video", ("imageio", "imageio_ffmpeg"))
-        except MissingExtra as exc:
-            raise RequestError("--video", str(exc).removeprefix("--video ")) from None
-    if not 0 <= req.video <= req.episodes:
-        raise RequestError(
-            "--video", f"expected 0 <= K <= --episodes ({req.episodes}), got {req.video}"
-        )
-    try:
-        controllers = expand_controllers(req.controller or ([] if req.policy else ["lqr"]))
-    except ValueError as exc:
-        raise RequestError("--controller", str(exc)) from exc
+    controllers = _check_options(req)
     grids, flag = _grids(req)
     if req.config is not None:
         _config_file("--config", req.config, "task")
     if req.lqr_config is not None:
         _config_file("--lqr-config", req.lqr_config, "controller")
-    try:
-        sets = list(req.overrides)
-        if req.num_drones is not None:
-            sets.append(f"fleet.num_drones={req.num_drones}")
-        set_task, set_vehicle = split_vehicle_overrides(parse_overrides(sets))
-    except ConfigError as exc:
-        raise RequestError("--set", one_line(exc)) from exc
-    _check_overlap(grids, set_vehicle, flag)
-    if req.task is not None and set_task.get("task", req.task) != req.task:
-        raise RequestError("--set", f"task={set_task['task']} contradicts --task {req.task}")
+    set_task, set_vehicle = _overrides(req, grids, flag)
     notes: list[str] = []
 
     def note(text: str) -> None:
@@ -361,7 +332,54 @@ def resolve(req: EvalRequest, warn: Callable[[str], None] = print) -> Plan:
     ]
     plan = Plan(req, policies, controllers, source, grids, conditions, flag, notes)
     _check_agents(plan)
-    need = estimate_memory_bytes(plan)
+    _check_memory(plan)
+    return plan
+
+
+def _check_options(req: EvalRequest) -> list[str]:
+    """The option values on their own (ranges, the video extra); returns the controllers."""
+    from quadgym.evaluation.baselines import expand_controllers
+
+    try:
+        check_options(req)
+    except ConfigError as exc:
+        raise RequestError(exc.key, str(exc).removeprefix(f"{exc.key}: ")) from exc
+    if req.video:  # before any rollout: the MP4s come after the metrics of each cell
+        from quadgym.extras import MissingExtra, require
+
+        try:
+            require("video", "--video", ("imageio", "imageio_ffmpeg"))
+        except MissingExtra as exc:
+            raise RequestError("--video", str(exc).removeprefix("--video ")) from None
+    if not 0 <= req.video <= req.episodes:
+        raise RequestError(
+            "--video", f"expected 0 <= K <= --episodes ({req.episodes}), got {req.video}"
+        )
+    try:
+        return expand_controllers(req.controller or ([] if req.policy else ["lqr"]))
+    except ValueError as exc:
+        raise RequestError("--controller", str(exc)) from exc
+
+
+def _overrides(req: EvalRequest, grids: list[Grid | None], flag: str) -> tuple[dict, dict]:
+    """``(task, vehicle)`` overrides of ``--set`` and ``--num-drones``, checked against the
+    grid axes and ``--task``."""
+    try:
+        sets = list(req.overrides)
+        if req.num_drones is not None:
+            sets.append(f"fleet.num_drones={req.num_drones}")
+        set_task, set_vehicle = split_vehicle_overrides(parse_overrides(sets))
+    except ConfigError as exc:
+        raise RequestError("--set", one_line(exc)) from exc
+    _check_overlap(grids, set_vehicle, flag)
+    if req.task is not None and set_task.get("task", req.task) != req.task:
+        raise RequestError("--set", f"task={set_task['task']} contradicts --task {req.task}")
+    return set_task, set_vehicle
+
+
+def _check_memory(plan: Plan) -> None:
+    """The recorded trajectories must fit ``--max-memory-gb``."""
+    req, need = plan.request, estimate_memory_bytes(plan)
     if need > req.max_memory_gb * 2**30:
         raise RequestError(
             "--episodes",
@@ -369,4 +387,3 @@ def resolve(req: EvalRequest, warn: Callable[[str], None] = print) -> Plan:
             f"above the limit of {req.max_memory_gb:g} GB (--max-memory-gb); use "
             "fewer episodes, a shorter episode_s or --no-plots (keeps no cell for plotting)",
         )
-    return plan

@@ -79,6 +79,30 @@ def c_actions(layers, norm: FoldedNormalization, obs: np.ndarray) -> np.ndarray:
     return np.clip(x, -1.0, 1.0).astype(np.float32)
 
 
+def _artifact(widths: list[int], layers) -> dict:
+    """The ``artifact`` section of the C sidecar (``c_sha256`` is set once rendered)."""
+    return {
+        "c_header": HEADER_NAME,
+        "c_source": SOURCE_NAME,
+        "c_sha256": None,
+        "c_function": f"void {FUNCTION_NAME}(const float *obs, float *action)",
+        "input": {"name": "obs", "shape": [widths[0]], "dtype": "float32"},
+        "output": {"name": "action", "shape": [widths[-1]], "dtype": "float32"},
+        "network": {"layer_sizes": widths, "activations": [x.activation for x in layers]},
+    }
+
+
+def _verify(agent, layers, norm: FoldedNormalization, samples: int, seed: int) -> tuple[float, int]:
+    """``(largest |C - SB3| action difference, observations compared)`` on a short rollout;
+    ExportError above ``VERIFY_TOL`` (then nothing is written)."""
+    obs = verification_observations(agent, agent.task_config, samples, seed)
+    got, expected = c_actions(layers, norm, obs), sb3_actions(agent, obs)
+    diff = float(np.max(np.abs(got - expected))) if len(obs) else 0.0
+    if not diff <= VERIFY_TOL:
+        raise ExportError(f"the C arithmetic differs from SB3 predict by {diff:.3g} > {VERIFY_TOL}")
+    return diff, len(obs)
+
+
 def export_c(
     run: str | os.PathLike,
     out_dir: str | os.PathLike,
@@ -109,18 +133,9 @@ def export_c(
     norm = FoldedNormalization.from_normalizer(agent.normalizer, loaded.obs_dim)
     widths = [loaded.obs_dim, *(len(layer.bias) for layer in layers)]
     n_params = sum(layer.weight.size + layer.bias.size for layer in layers)
-    artifact = {
-        "c_header": HEADER_NAME,
-        "c_source": SOURCE_NAME,
-        "c_sha256": None,  # filled in below, once the files are rendered
-        "c_function": f"void {FUNCTION_NAME}(const float *obs, float *action)",
-        "input": {"name": "obs", "shape": [widths[0]], "dtype": "float32"},
-        "output": {"name": "action", "shape": [widths[-1]], "dtype": "float32"},
-        "network": {"layer_sizes": widths, "activations": [x.activation for x in layers]},
-    }
     sidecar = build_sidecar(
         loaded.env,
-        artifact=artifact,
+        artifact=_artifact(widths, layers),
         normalizer=agent.normalizer,
         source=loaded.source,
         version=quadgym_version(),
@@ -133,12 +148,8 @@ def export_c(
         "header": hashlib.sha256(header).hexdigest(),
         "source": hashlib.sha256(source).hexdigest(),
     }
-    obs = verification_observations(agent, agent.task_config, verify_samples, seed)
-    got, expected = c_actions(layers, norm, obs), sb3_actions(agent, obs)
-    diff = float(np.max(np.abs(got - expected))) if len(obs) else 0.0
-    if not diff <= VERIFY_TOL:
-        raise ExportError(f"the C arithmetic differs from SB3 predict by {diff:.3g} > {VERIFY_TOL}")
+    diff, samples = _verify(agent, layers, norm, verify_samples, seed)
     meta = (json.dumps(sidecar, indent=2) + "\n").encode("utf-8")
     paths = out / HEADER_NAME, out / SOURCE_NAME, out / SIDECAR_NAME
     write_files(list(zip(paths, (header, source, meta))))
-    return CExportResult(*paths, diff, len(obs), n_params, sidecar)
+    return CExportResult(*paths, diff, samples, n_params, sidecar)

@@ -184,6 +184,32 @@ def _layer_code(k: int, layer: Dense, src: str, dst: str) -> str:
     )
 
 
+# The one matrix-vector product of every layer (a fixed part of quadgym_policy.c).
+_DENSE_C = """\
+/* y[n_out] = W[n_out][n_in] x[n_in] + b[n_out] (torch.nn.Linear, row-major W); four
+ * partial sums, so the additions do not wait on each other. */
+static void quadgym_dense(const float *w, const float *b, int n_out, int n_in,
+                          const float *x, float *y)
+{
+    int j, i;
+    for (j = 0; j < n_out; ++j) {
+        const float *row = w + j * n_in;
+        float s0 = 0.0f, s1 = 0.0f, s2 = 0.0f, s3 = 0.0f;
+        for (i = 0; i + 3 < n_in; i += 4) {
+            s0 += row[i] * x[i];
+            s1 += row[i + 1] * x[i + 1];
+            s2 += row[i + 2] * x[i + 2];
+            s3 += row[i + 3] * x[i + 3];
+        }
+        for (; i < n_in; ++i) {
+            s0 += row[i] * x[i];
+        }
+        y[j] = b[j] + ((s0 + s1) + (s2 + s3));
+    }
+}
+"""
+
+
 def render_source(layers: list[Dense], norm: FoldedNormalization, sidecar: dict[str, Any]) -> str:
     """``quadgym_policy.c``: the constants and ``quadgym_policy_act``."""
     obs_dim = len(norm.mean_hi)
@@ -214,28 +240,7 @@ def render_source(layers: list[Dense], norm: FoldedNormalization, sidecar: dict[
 {"".join(a + chr(10) for a in arrays)}static float quadgym_buf_a[QUADGYM_WIDTH];
 static float quadgym_buf_b[QUADGYM_WIDTH];
 
-/* y[n_out] = W[n_out][n_in] x[n_in] + b[n_out] (torch.nn.Linear, row-major W); four
- * partial sums, so the additions do not wait on each other. */
-static void quadgym_dense(const float *w, const float *b, int n_out, int n_in,
-                          const float *x, float *y)
-{{
-    int j, i;
-    for (j = 0; j < n_out; ++j) {{
-        const float *row = w + j * n_in;
-        float s0 = 0.0f, s1 = 0.0f, s2 = 0.0f, s3 = 0.0f;
-        for (i = 0; i + 3 < n_in; i += 4) {{
-            s0 += row[i] * x[i];
-            s1 += row[i + 1] * x[i + 1];
-            s2 += row[i + 2] * x[i + 2];
-            s3 += row[i + 3] * x[i + 3];
-        }}
-        for (; i < n_in; ++i) {{
-            s0 += row[i] * x[i];
-        }}
-        y[j] = b[j] + ((s0 + s1) + (s2 + s3));
-    }}
-}}
-
+{_DENSE_C}
 void {FUNCTION_NAME}(const float *obs, float *action)
 {{
     int i;

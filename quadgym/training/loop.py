@@ -242,22 +242,7 @@ def _set_up(cfg: TrainConfig, run_dir, resume: bool, log, allow_missing_vn: bool
         if run.point is None and (removed := clear_unsaved_attempt(run_dir)):
             log(f"{run_dir}: no saved model yet; starting from scratch (removed {removed})")
         if run.point is not None:
-            run.prev = read_json(run_dir / "summary.json")
-            # evaluations.json has every row up to the last evaluation, even after a SIGKILL
-            rows = read_json(run_dir / EVALUATIONS).get("evaluations") or run.prev.get(
-                "evaluations", []
-            )
-            run.prev_rows = [r for r in rows if r.get("timesteps", 0) <= run.start]
-            if "wall_time_s" not in run.prev:
-                run.prev = segment.recovered_summary(run_dir, run.prev_rows)
-            check_config_matches_model(
-                config_record(cfg), run.point.model, str(run_dir / "config.yaml")
-            )
-            run.model = _load_model(cfg, run.point, train_env, run_dir, allow_missing_vn)
-            run.best = segment.best_so_far(run_dir, run.prev, cfg, eval_env, log)
-            log(f"resuming {run_dir} from {run.point.model.name} at {run.start} steps")
-            if cfg.stage_at(run.start) != 0:  # built on stage 0, before any reset
-                train_env.env_method("set_task_config", cfg.env_at(run.start))
+            _resume(cfg, run, log, allow_missing_vn)
         else:
             tb = str(run_dir / "tb") if t.tensorboard else None
             run.model = PPO(
@@ -278,6 +263,24 @@ def _set_up(cfg: TrainConfig, run_dir, resume: bool, log, allow_missing_vn: bool
         run.close()
         raise
     return run
+
+
+def _resume(cfg: TrainConfig, run: _Run, log, allow_missing_vn: bool) -> None:
+    """Load the earlier segments' rows and summary, the model at ``run.point`` and the score
+    of ``best/`` into ``run``; the training env moves to the curriculum stage in force."""
+    run_dir = run.dir
+    run.prev = read_json(run_dir / "summary.json")
+    # evaluations.json has every row up to the last evaluation, even after a SIGKILL
+    rows = read_json(run_dir / EVALUATIONS).get("evaluations") or run.prev.get("evaluations", [])
+    run.prev_rows = [r for r in rows if r.get("timesteps", 0) <= run.start]
+    if "wall_time_s" not in run.prev:
+        run.prev = segment.recovered_summary(run_dir, run.prev_rows)
+    check_config_matches_model(config_record(cfg), run.point.model, str(run_dir / "config.yaml"))
+    run.model = _load_model(cfg, run.point, run.train_env, run_dir, allow_missing_vn)
+    run.best = segment.best_so_far(run_dir, run.prev, cfg, run.eval_env, log)
+    log(f"resuming {run_dir} from {run.point.model.name} at {run.start} steps")
+    if cfg.stage_at(run.start) != 0:  # built on stage 0, before any reset
+        run.train_env.env_method("set_task_config", cfg.env_at(run.start))
 
 
 def _learn(cfg, run: _Run, t0: float, signals, log, extra_callbacks, on_eval, progress_bar):
