@@ -10,6 +10,7 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import pytest
@@ -24,6 +25,7 @@ from quadgym.training import (
     train,
 )
 from quadgym.training.callbacks import score
+from quadgym.training.segment import say_rounding
 
 QT = str(Path(sys.executable).with_name("quadgym-train"))
 SETS = [
@@ -276,6 +278,14 @@ def test_total_timesteps_inside_a_rollout_is_said(tmp_path, capsys):
         "train.num_envs = 128 steps); PPO learns whole rollouts, so training ends at 256 steps"
     )
     assert summary(run)["timesteps"] == 256 and summary(run)["total_timesteps"] == 200
+
+
+def test_the_default_config_ends_on_a_whole_rollout():
+    """A plain quadgym-train (the default config) says nothing about rounding."""
+    cfg = load_train_config()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        say_rounding(cfg.train.total_timesteps, 0, cfg.ppo.n_steps * cfg.train.num_envs)
 
 
 def test_config_is_written_only_after_set_up(tmp_path, monkeypatch):

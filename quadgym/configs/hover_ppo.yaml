@@ -26,7 +26,7 @@ ppo:
     log_std_init: -1.0        # std 0.37 of the +/-1 rotor command range at the start
 train:
   num_envs: 128               # policy calls batch 128 envs: ~45k steps/s on one core
-  total_timesteps: 4000000
+  total_timesteps: 4005888     # 489 whole rollouts of n_steps x num_envs = 8192 steps
   seed: 0
   normalize_obs: true
   normalize_reward: true
