@@ -1,7 +1,6 @@
-"""PNG plots of a 2-D evaluation grid: per-agent heatmaps and the best agent per cell.
-
-Written by :func:`quadgym.evaluation.runner.plot_results` next to the grid's metrics
-(matplotlib ``Figure`` + Agg canvas, atomic files: :func:`quadgym.evaluation.plots.save_figure`).
+"""Plots of a grid evaluation: one axis swept (``sweep.png``), two axes as heatmaps per agent
+and the best agent per cell (``winner.png``). The trajectory plots are in
+:mod:`quadgym.evaluation.plots`.
 """
 
 from __future__ import annotations
@@ -15,7 +14,38 @@ from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 
 from quadgym.evaluation.labels import agent_labels, format_length
-from quadgym.evaluation.plots import COLORS, save_figure
+from quadgym.evaluation.plots import COLORS, length_axis, save_figure
+
+
+def plot_sweep(rows: Sequence[dict[str, Any]], param: str, path, title: str = "") -> Path:
+    """Success rate and final error (median, p95 dashed) vs the swept value, per agent."""
+    fig = Figure(figsize=(11, 4.5), layout="constrained")
+    ax_s, ax_e = fig.subplots(1, 2)
+    agents = list(dict.fromkeys(r["agent"] for r in rows))
+    for c, (name, label) in enumerate(zip(agents, agent_labels(agents))):
+        color = COLORS[c % len(COLORS)]
+        sub = [r for r in rows if r["agent"] == name]
+        x = np.array([float(r["cell"][param]) for r in sub])
+        order = np.argsort(x)
+        x = x[order]
+        s = np.array([r["success_rate"] for r in sub])[order]
+        e = np.array([r["final_error_median_m"] for r in sub], dtype=float)[order]
+        e95 = np.array([r["final_error_p95_m"] for r in sub], dtype=float)[order]
+        ax_s.plot(x, s, "o-", color=color, label=label)
+        ax_e.plot(x, e, "o-", color=color, label=f"{label} median")
+        ax_e.plot(x, e95, "^--", color=color, lw=0.8, alpha=0.7, label=f"{label} p95")
+    ax_s.set_ylim(-0.05, 1.05)
+    ax_s.set_ylabel("success rate")
+    ax_e.set_yscale("log")
+    ax_e.set_ylabel("final error")
+    length_axis(ax_e)
+    for ax in (ax_s, ax_e):
+        ax.set_xlabel(param)
+        ax.grid(alpha=0.3)
+    ax_s.legend(fontsize=8)
+    ax_e.legend(fontsize=7)
+    fig.suptitle(title or f"sweep over {param}")
+    return save_figure(fig, path)
 
 
 def _grid_matrix(rows, grid, agent: str, key: str) -> np.ndarray:

@@ -20,9 +20,9 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 from matplotlib.ticker import FuncFormatter
 
-from quadgym.config import atomic_write_bytes
 from quadgym.evaluation.labels import AGENT_COLORS, agent_labels, format_length, length_unit
 from quadgym.evaluation.rollout import Trajectories
+from quadgym.files import atomic_write_bytes
 
 COLORS = AGENT_COLORS  # tab10, the report's agent colours too
 AXIS_LABELS = ("x (north) [m]", "y (east) [m]", "z (down) [m]")
@@ -48,7 +48,7 @@ def _labels(trajs: Sequence[Trajectories]) -> list[str]:
     return agent_labels([t.agent for t in trajs])
 
 
-def _length_axis(ax, axis: str = "y") -> None:
+def length_axis(ax, axis: str = "y") -> None:
     """Tick labels of a metre axis in the unit each value reads best in (mm, cm, m)."""
     fmt = FuncFormatter(lambda v, _pos: format_length(v, 2) if v > 0 else "0")
     (ax.yaxis if axis == "y" else ax.xaxis).set_major_formatter(fmt)
@@ -140,7 +140,7 @@ def plot_axes_vs_time(
         axes[a, 1].set_ylabel(f"|error| {AXIS_LABELS[a][0]}")
         axes[a, 1].set_yscale("log")
         axes[a, 1].set_ylim(bottom=1e-4)
-        _length_axis(axes[a, 1])
+        length_axis(axes[a, 1])
     axes[0, 0].set_title("sample episodes (same starts for every agent)")
     axes[0, 1].set_title("median |error| over episodes, 25-75 % band")
     axes[2, 0].set_xlabel("time [s]")
@@ -176,7 +176,7 @@ def plot_error_vs_time(
     ax.set_yscale("log")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("distance to target")
-    _length_axis(ax)
+    length_axis(ax)
     ax.set_title(title or "position error")
     ax.legend(fontsize=8)
     return save_figure(fig, path)
@@ -257,37 +257,6 @@ def plot_summary(rows: Sequence[dict[str, Any]], path, title: str = "") -> Path:
     """Bars per agent: success, crash, final error (median, whisker to p95), RMS error,
     settling time (median), control effort."""
     return save_figure(summary_figure(rows, title), path)
-
-
-def plot_sweep(rows: Sequence[dict[str, Any]], param: str, path, title: str = "") -> Path:
-    """Success rate and final error (median, p95 dashed) vs the swept value, per agent."""
-    fig = Figure(figsize=(11, 4.5), layout="constrained")
-    ax_s, ax_e = fig.subplots(1, 2)
-    agents = list(dict.fromkeys(r["agent"] for r in rows))
-    for c, (name, label) in enumerate(zip(agents, agent_labels(agents))):
-        color = COLORS[c % len(COLORS)]
-        sub = [r for r in rows if r["agent"] == name]
-        x = np.array([float(r["cell"][param]) for r in sub])
-        order = np.argsort(x)
-        x = x[order]
-        s = np.array([r["success_rate"] for r in sub])[order]
-        e = np.array([r["final_error_median_m"] for r in sub], dtype=float)[order]
-        e95 = np.array([r["final_error_p95_m"] for r in sub], dtype=float)[order]
-        ax_s.plot(x, s, "o-", color=color, label=label)
-        ax_e.plot(x, e, "o-", color=color, label=f"{label} median")
-        ax_e.plot(x, e95, "^--", color=color, lw=0.8, alpha=0.7, label=f"{label} p95")
-    ax_s.set_ylim(-0.05, 1.05)
-    ax_s.set_ylabel("success rate")
-    ax_e.set_yscale("log")
-    ax_e.set_ylabel("final error")
-    _length_axis(ax_e)
-    for ax in (ax_s, ax_e):
-        ax.set_xlabel(param)
-        ax.grid(alpha=0.3)
-    ax_s.legend(fontsize=8)
-    ax_e.legend(fontsize=7)
-    fig.suptitle(title or f"sweep over {param}")
-    return save_figure(fig, path)
 
 
 def plot_all(

@@ -29,10 +29,10 @@ from pathlib import Path
 
 import numpy as np
 
-from quadgym.config import file_mode
 from quadgym.evaluation import world
 from quadgym.evaluation.rollout import Trajectories
 from quadgym.evaluation.video_scenes import enu, panel_class
+from quadgym.files import file_mode
 
 DEFAULT_FPS = 25.0
 

@@ -18,7 +18,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from quadgym.config import atomic_write_text
+from quadgym.files import atomic_write_text
 
 ASSETS = Path(__file__).resolve().parent
 VENDOR = ASSETS / "vendor"
