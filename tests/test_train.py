@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import re
@@ -53,6 +54,7 @@ TINY = [
     "256",
     "--no-progress",
 ]
+TINY_SETS = [v for k, v in itertools.pairwise(TINY) if k == "--set"]
 CONTRACT = [
     "config.yaml",
     "model.zip",
@@ -245,6 +247,29 @@ def test_every_packaged_config_trains_and_saves(name, tmp_path):
     assert res.summary["timesteps"] == 128 and res.summary["task"] == cfg.env.task
     assert (tmp_path / "run" / "model.zip").is_file()
     assert res.summary["final_eval"]["episodes"] >= 2
+
+
+def test_update_threads_apply_to_the_gradient_updates_only(tmp_path):
+    import torch
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    seen: dict[str, set] = {"rollout": set(), "update": set()}
+
+    class Threads(BaseCallback):  # runs after train()'s own callbacks
+        def _on_step(self) -> bool:
+            seen["rollout"].add(torch.get_num_threads())
+            return True
+
+        def _on_rollout_end(self) -> None:  # what PPO.train() then runs with
+            seen["update"].add(torch.get_num_threads())
+
+    sets = ["train.update_threads=2", "train.torch_threads=1", "train.total_timesteps=256"]
+    cfg = load_train_config("hover_ppo", [*TINY_SETS, *sets])
+    train(cfg, run_dir=tmp_path / "run", log=None, extra_callbacks=[Threads()])
+    assert seen == {"rollout": {1}, "update": {2}}
+    assert torch.get_num_threads() == 1  # restored when training ends
+    with pytest.raises(ConfigError, match=r"train\.update_threads"):
+        load_train_config("hover_ppo", ["train.update_threads=0"])
 
 
 def test_keyboard_interrupt_saves_a_resumable_run(tmp_path):

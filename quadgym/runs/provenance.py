@@ -32,6 +32,7 @@ RESUMABLE = (
     "train.checkpoint_freq",
     "train.normalize_reward",
     "train.torch_threads",
+    "train.update_threads",
     "train.device",
     "train.progress_bar",
     "train.tensorboard",

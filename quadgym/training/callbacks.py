@@ -207,12 +207,41 @@ class StopWhen(BaseCallback):
         return not self.requested()
 
 
+class UpdateThreads(BaseCallback):
+    """torch's intra-op threads: ``update`` for PPO's gradient updates, ``rollout`` while it
+    collects (policy calls on a batch of envs, too small to share out). The second core of a
+    2-core machine pays in the minibatch updates (benchmarks/bench_train_threads.py)."""
+
+    def __init__(self, rollout: int, update: int) -> None:
+        super().__init__()
+        self.rollout, self.update = rollout, update
+
+    def _on_rollout_start(self) -> None:
+        import torch
+
+        torch.set_num_threads(self.rollout)
+
+    def _on_rollout_end(self) -> None:
+        import torch
+
+        torch.set_num_threads(self.update)
+
+    def _on_training_end(self) -> None:
+        import torch
+
+        torch.set_num_threads(self.rollout)
+
+    def _on_step(self) -> bool:
+        return True
+
+
 __all__ = [
     "ROW_KEYS",
     "Curriculum",
     "PeriodicCheckpoint",
     "PeriodicEval",
     "StopWhen",
+    "UpdateThreads",
     "evaluate_policy",
     "next_multiple",
     "save_policy",

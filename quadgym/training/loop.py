@@ -318,6 +318,8 @@ def _learn(cfg, run: _Run, t0: float, signals, log, extra_callbacks, on_eval, pr
         callbacks.append(cb.PeriodicCheckpoint(t.checkpoint_freq, run.dir / "checkpoints"))
     if cfg.curriculum:
         callbacks.append(cb.Curriculum(cfg, log))
+    if t.update_threads is not None and t.update_threads != t.torch_threads:
+        callbacks.append(cb.UpdateThreads(t.torch_threads, t.update_threads))
     callbacks.extend(extra_callbacks)
     run.steps0 = run.model.num_timesteps
     segment.say_rounding(t.total_timesteps, run.start, cfg.ppo.n_steps * t.num_envs)

@@ -224,6 +224,7 @@ class TrainSettings:
     eval_seed: int | None = None  # None: seed + 1000
     checkpoint_freq: int = 500_000
     torch_threads: int = 1
+    update_threads: int | None = None  # torch threads of the gradient updates; None: the same
     device: Literal["cpu", "cuda", "auto"] = "cpu"
     run_root: str = "runs"
     progress_bar: bool = True
@@ -252,6 +253,13 @@ class TrainSettings:
             self.checkpoint_freq,
         )
         check(self.torch_threads >= 1, "train.torch_threads", "an integer >= 1", self.torch_threads)
+        if self.update_threads is not None:
+            check(
+                self.update_threads >= 1,
+                "train.update_threads",
+                "an integer >= 1 or null (= train.torch_threads)",
+                self.update_threads,
+            )
         check(bool(self.run_root), "train.run_root", "a non-empty path", self.run_root)
 
     @property

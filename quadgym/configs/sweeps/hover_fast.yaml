@@ -26,6 +26,7 @@ search:
     ppo.policy_kwargs.net_arch: {choice: [[32, 32], [64, 64], [128, 128]]}
     ppo.policy_kwargs.activation_fn: {choice: [tanh, relu]}
     ppo.policy_kwargs.log_std_init: {uniform: [-2.0, -0.5]}
+    train.update_threads: {choice: [1, 2]}
   metric: time_to_target_s
   target: {success_rate: 0.95, final_error_median_m: 0.02}
   num_samples: 24
