@@ -4,6 +4,7 @@ aggregation, a killed worker, a loopback cluster, interrupt and --resume (tiny b
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import socket
@@ -19,7 +20,9 @@ import yaml
 
 from quadgym.cli.sweep import main
 from quadgym.sweeps.results import bootstrap_ci, describe, iqm
+from quadgym.sweeps.space import Target
 from quadgym.sweeps.spec import load_sweep
+from quadgym.sweeps.trial import UNREACHED_S
 from quadgym.training import load_train_config
 
 PY = sys.executable
@@ -473,8 +476,24 @@ def test_time_to_target_search_stops_trials_at_the_target(tmp_path):
             assert final["steps_to_target"] == 256
         else:
             assert summary["stopped_early_at"] is None and summary["timesteps"] == 1024
-            assert final["time_to_target_s"] == pytest.approx(2 * evals[-1]["train_time_s"])
-            assert final["steps_to_target"] == 2 * 1024
+            # unreached: worse than any time, by how many decades the error misses the bound
+            gap = 1 + math.log10(evals[-1]["final_error_median_m"] / 1.0e-9)
+            assert gap > 9 and final["time_to_target_s"] == pytest.approx(UNREACHED_S * gap)
+            assert final["steps_to_target"] == pytest.approx(2 * 1024 * gap)
+
+
+def test_target_shortfall_ranks_closer_evaluations_first():
+    t = Target(success_rate=0.95, final_error_median_m=0.02)
+    rows = [
+        {"success_rate": 0.0, "final_error_median_m": 2.0},
+        {"success_rate": 0.5, "final_error_median_m": 0.2},
+        {"success_rate": 1.0, "final_error_median_m": 0.05},
+        {"success_rate": 1.0, "final_error_median_m": 0.02},
+    ]
+    gaps = [t.shortfall(r) for r in rows]
+    assert gaps == sorted(gaps, reverse=True) and gaps[-1] == 0.0 and t.reached(rows[-1])
+    assert gaps[0] == pytest.approx(0.95 + 2.0) and gaps[2] == pytest.approx(math.log10(2.5))
+    assert t.shortfall({"success_rate": 1.0, "final_error_median_m": float("nan")}) > 10
 
 
 def test_a_bad_search_target_is_one_line_naming_the_field(tmp_path, capsys):

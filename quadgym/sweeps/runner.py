@@ -128,7 +128,12 @@ def _search_config(spec: SweepSpec) -> dict[str, Any]:
     s = spec.search
     out: dict[str, Any] = {"num_samples": s.num_samples}
     if s.algorithm == "optuna":
-        out["search_alg"] = OptunaSearch(metric=s.metric, mode=s.mode, seed=spec.seeds[0])
+        out["search_alg"] = OptunaSearch(
+            metric=s.metric,
+            mode=s.mode,
+            seed=spec.seeds[0],
+            points_to_evaluate=[dict(p) for p in s.start_points] or None,
+        )
     else:
         out.update(metric=s.metric, mode=s.mode)
     if s.scheduler is not None:

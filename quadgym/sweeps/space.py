@@ -38,7 +38,16 @@ DISTRIBUTIONS = {
     "lograndint": 2,
     "choice": None,
 }
-SEARCH_KEYS = ("space", "metric", "mode", "num_samples", "algorithm", "scheduler", "target")
+SEARCH_KEYS = (
+    "space",
+    "metric",
+    "mode",
+    "num_samples",
+    "algorithm",
+    "scheduler",
+    "target",
+    "start_points",
+)
 
 
 @dataclass(frozen=True)
@@ -59,14 +68,20 @@ class Target:
     success_rate: float = 0.95
     final_error_median_m: float | None = None
 
+    def shortfall(self, row: Mapping[str, Any]) -> float:
+        """How far the evaluation ``row`` (a ``summary.json`` evaluation) is from the target,
+        0 when it meets it: the missing success rate plus the decades of median final error
+        above the bound."""
+        out = max(0.0, self.success_rate - float(row.get("success_rate") or 0.0))
+        if self.final_error_median_m is not None:
+            err = row.get("final_error_median_m")
+            err = math.inf if err is None or not math.isfinite(err) else max(float(err), 1e-12)
+            out += max(0.0, math.log10(min(err, 1e12) / self.final_error_median_m))
+        return out
+
     def reached(self, row: Mapping[str, Any]) -> bool:
-        """True when the evaluation ``row`` (a ``summary.json`` evaluation) meets it."""
-        if (row.get("success_rate") or 0.0) < self.success_rate:
-            return False
-        err = row.get("final_error_median_m")
-        return self.final_error_median_m is None or (
-            err is not None and err <= self.final_error_median_m
-        )
+        """True when the evaluation ``row`` meets the target."""
+        return self.shortfall(row) == 0.0
 
 
 @dataclass(frozen=True)
@@ -80,6 +95,7 @@ class Search:
     algorithm: str = "optuna"
     scheduler: Scheduler | None = None
     target: Target = Target()
+    start_points: tuple[dict[str, Any], ...] = ()  # tried first (Optuna's points_to_evaluate)
 
 
 def check_int(value: Any, key: str, low: int) -> int:
@@ -169,6 +185,20 @@ def _target(value: Any) -> Target:
     return target
 
 
+def _start_points(value: Any, space: Mapping[str, Any]) -> tuple[dict[str, Any], ...]:
+    if value is None:
+        return ()
+    if not isinstance(value, (list, tuple)) or not all(isinstance(p, Mapping) for p in value):
+        raise ConfigError(f"search.start_points: expected a list of mappings, got {value!r}")
+    for i, point in enumerate(value):
+        if set(point) != set(space):
+            raise ConfigError(
+                f"search.start_points[{i}]: needs exactly the keys of search.space "
+                f"{sorted(space)}, got {sorted(point)}"
+            )
+    return tuple(dict(p) for p in value)
+
+
 def parse_search(value: Any, grid_given: bool) -> Search | None:
     """The ``search`` section (None: no search); raises ConfigError naming the key."""
     if value is None:
@@ -198,9 +228,11 @@ def parse_search(value: Any, grid_given: bool) -> Search | None:
         raise ConfigError(
             f"search.algorithm: {algorithm!r} is not allowed; choose optuna or random"
         )
+    parsed = {str(k): _space_entry(str(k), v) for k, v in space.items()}
     return Search(
         target=_target(value.get("target")),
-        space={str(k): _space_entry(str(k), v) for k, v in space.items()},
+        start_points=_start_points(value.get("start_points"), parsed),
+        space=parsed,
         metric=metric,
         mode=mode,
         num_samples=check_int(value.get("num_samples", 10), "search.num_samples", 1),

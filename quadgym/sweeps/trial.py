@@ -13,8 +13,10 @@ Reported metrics: ``kind`` (``eval`` or ``final``), the evaluation row (``timest
 ``2 * train.total_timesteps`` while not reached, so it can be minimized), ``steps_to_target``
 and ``time_to_target_s`` (the first evaluation meeting the search's ``target``: its
 timesteps and its ``train_time_s``, the wall time without the evaluations; while not reached
-``2 * train.total_timesteps`` and twice the training time so far, so a faster trial ranks first
-among those that have not reached it yet) and, in the final
+``UNREACHED_S`` s and ``2 * train.total_timesteps`` steps, each times ``1 + shortfall`` of the
+latest evaluation (:meth:`~quadgym.sweeps.space.Target.shortfall`), so every trial that
+reached it ranks first and ASHA and Optuna rank the others by how close they came) and, in
+the final
 report (``kind: final``), the final evaluation of ``summary.json`` under the same names and
 ``resumed_from_timesteps``;
 ``node_id`` is the Ray node the trial ran on.
@@ -35,6 +37,7 @@ from quadgym.sweeps.spec import trial_config
 from quadgym.training import TrainConfig, build_train_config, latest_model, train
 
 SUCCESS_LEVEL = 0.95
+UNREACHED_S = 1.0e4  # time_to_target_s of a trial that has not reached the target (x 1 + gap)
 STOP_SAVE_TIMEOUT_S = 120
 
 
@@ -82,6 +85,7 @@ class _Reporter:
         self.stop_at_target = stop_at_target
         self.hit = state.get("target")  # {"timesteps", "train_time_s"} of the first hit
         self.last_train = self.wall0
+        self.shortfall = 1.0 + self.target.success_rate  # before the first evaluation
         self.ckpt_steps = int(state.get("checkpoint_timesteps", -1))
         self.last_wall = self.wall0
         self.node_id = _node_id()
@@ -101,7 +105,8 @@ class _Reporter:
                 "steps_to_target": self.hit["timesteps"],
                 "time_to_target_s": self.hit["train_time_s"],
             }
-        return {"steps_to_target": 2 * self.total, "time_to_target_s": 2 * self.last_train}
+        gap = 1.0 + self.shortfall
+        return {"steps_to_target": 2 * self.total * gap, "time_to_target_s": UNREACHED_S * gap}
 
     def _checkpoint(self, force: bool = False):
         """A Tune checkpoint (``run.json``) when the run dir has a newer model, else None."""
@@ -135,6 +140,7 @@ class _Reporter:
         if self.first95 is None and success >= SUCCESS_LEVEL:
             self.first95 = int(row["timesteps"])
         self.last_train = round(self.wall0 + float(row.get("train_time_s", 0.0)), 3)
+        self.shortfall = self.target.shortfall(row)
         if self.hit is None and self.target.reached(row):
             self.hit = {"timesteps": int(row["timesteps"]), "train_time_s": self.last_train}
         metrics = {k: v for k, v in row.items() if v is not None}
@@ -213,4 +219,4 @@ def run_trial(
     reporter.final(result.summary, float(result.summary["wall_time_s"]) - prev_wall)
 
 
-__all__ = ["SUCCESS_LEVEL", "run_trial", "trial_name"]
+__all__ = ["SUCCESS_LEVEL", "UNREACHED_S", "run_trial", "trial_name"]

@@ -17,19 +17,29 @@ seeds: [0]
 resources: {cpus_per_trial: 1, max_concurrent_trials: 1}
 search:
   space:
-    ppo.learning_rate: {choice: [lin_5.0e-4, lin_1.0e-3, lin_2.0e-3, lin_3.0e-3]}
-    ppo.n_epochs: {randint: [2, 11]}
-    ppo.batch_size: {choice: [1024, 2048, 4096, 8192]}
+    ppo.learning_rate: {choice: [lin_5.0e-4, lin_1.0e-3, lin_2.0e-3]}
+    ppo.n_epochs: {randint: [3, 11]}
+    ppo.batch_size: {choice: [2048, 4096, 8192]}
     ppo.n_steps: {choice: [32, 64]}
     train.num_envs: {choice: [128, 256]}
-    ppo.gae_lambda: {uniform: [0.95, 0.99]}
-    ppo.policy_kwargs.net_arch: {choice: [[32, 32], [64, 64], [128, 128]]}
+    ppo.gae_lambda: {uniform: [0.97, 0.99]}
     ppo.policy_kwargs.activation_fn: {choice: [tanh, relu]}
-    ppo.policy_kwargs.log_std_init: {uniform: [-2.0, -0.5]}
+    ppo.policy_kwargs.log_std_init: {uniform: [-1.5, -0.5]}
     train.update_threads: {choice: [1, 2]}
+  # the previous default first, so the search has a trial that reaches the target to beat
+  start_points:
+    - ppo.learning_rate: lin_5.0e-4
+      ppo.n_epochs: 5
+      ppo.batch_size: 2048
+      ppo.n_steps: 64
+      train.num_envs: 128
+      ppo.gae_lambda: 0.98
+      ppo.policy_kwargs.activation_fn: tanh
+      ppo.policy_kwargs.log_std_init: -1.0
+      train.update_threads: 1
   metric: time_to_target_s
   target: {success_rate: 0.95, final_error_median_m: 0.02}
-  num_samples: 24
+  num_samples: 20
   algorithm: optuna
   scheduler: {type: asha, grace_period: 393216, reduction_factor: 2}
 max_failures: 2
