@@ -416,11 +416,17 @@ def test_search_with_optuna_and_asha_writes_the_best_config(tmp_path):
         "ppo.policy_kwargs.activation_fn": {"choice": ["tanh", "relu"]},
     }
     asha = {"type": "asha", "grace_period": 512, "reduction_factor": 2}
+    start = {
+        "ppo.learning_rate": 5.0e-4,
+        "ppo.n_epochs": 2,
+        "ppo.policy_kwargs.activation_fn": "relu",
+    }
     search = {
         "space": space,
         "metric": "final_error_median_m",
         "num_samples": 4,
         "scheduler": asha,
+        "start_points": [start],
     }
     sweep = write_sweep(tmp_path / "s.yaml", 1536, search=search)
     storage = tmp_path / "sweeps"
@@ -429,6 +435,7 @@ def test_search_with_optuna_and_asha_writes_the_best_config(tmp_path):
     (sweep_dir,) = storage.iterdir()
     results = json.loads((sweep_dir / "results.json").read_text())
     assert len(results["trials"]) == 4
+    assert start in [t["params"] for t in results["trials"]]  # the start point was tried
     for t in results["trials"]:
         p = t["params"]
         assert 1e-4 <= p["ppo.learning_rate"] <= 1e-3 and p["ppo.n_epochs"] in (1, 2)
@@ -458,10 +465,10 @@ def test_time_to_target_search_stops_trials_at_the_target(tmp_path):
             "metric": "time_to_target_s",
             "num_samples": 1,
             "algorithm": "random",
-            "target": {"success_rate": 0.0, "final_error_median_m": error_m},
         }
         storage = tmp_path / name
-        sweep = write_sweep(tmp_path / f"{name}.yaml", 1024, search=search)
+        target = {"success_rate": 0.0, "final_error_median_m": error_m}
+        sweep = write_sweep(tmp_path / f"{name}.yaml", 1024, search=search, target=target)
         code, _out, err = finish(cli(str(sweep), "--storage", str(storage)), timeout=400)
         assert code == 0, err[-3000:]
         (sweep_dir,) = storage.iterdir()
@@ -474,12 +481,14 @@ def test_time_to_target_search_stops_trials_at_the_target(tmp_path):
             assert final["time_to_target_s"] == evals[0]["train_time_s"]
             assert 0 < evals[0]["train_time_s"] < evals[0]["wall_time_s"]
             assert final["steps_to_target"] == 256
+            assert trial["time_to_target_s"] == evals[0]["train_time_s"]  # results.json
         else:
             assert summary["stopped_early_at"] is None and summary["timesteps"] == 1024
             # unreached: worse than any time, by how many decades the error misses the bound
             gap = 1 + math.log10(evals[-1]["final_error_median_m"] / 1.0e-9)
             assert gap > 9 and final["time_to_target_s"] == pytest.approx(UNREACHED_S * gap)
             assert final["steps_to_target"] == pytest.approx(2 * 1024 * gap)
+            assert trial["time_to_target_s"] is None and trial["steps_to_target"] is None
 
 
 def test_target_shortfall_ranks_closer_evaluations_first():
@@ -500,12 +509,11 @@ def test_a_bad_search_target_is_one_line_naming_the_field(tmp_path, capsys):
     search = {
         "space": {"ppo.n_epochs": {"choice": [1]}},
         "metric": "time_to_target_s",
-        "target": {"success_rate": 1.5},
     }
-    sweep = write_sweep(tmp_path / "s.yaml", 512, search=search)
+    sweep = write_sweep(tmp_path / "s.yaml", 512, search=search, target={"success_rate": 1.5})
     assert main([str(sweep), "--storage", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip()
-    assert "search.target.success_rate" in err and "<= 1" in err and len(err.splitlines()) == 1
+    assert "target.success_rate" in err and "<= 1" in err and len(err.splitlines()) == 1
     assert not (tmp_path / "out").exists()
 
 
@@ -518,8 +526,9 @@ def test_shipped_sweep_files_are_valid():
     assert search.search.metric == "steps_to_95_success" and search.search.mode == "min"
     fast = load_sweep("hover_fast")
     assert fast.search.metric == "time_to_target_s" and fast.search.mode == "min"
-    assert fast.search.target.reached({"success_rate": 0.95, "final_error_median_m": 0.02})
-    assert not fast.search.target.reached({"success_rate": 1.0, "final_error_median_m": 0.021})
+    assert fast.target.reached({"success_rate": 0.95, "final_error_median_m": 0.02})
+    assert not fast.target.reached({"success_rate": 1.0, "final_error_median_m": 0.021})
+    assert load_sweep("hover_seeds").target == fast.target
     assert fast.resources.max_concurrent_trials == 1  # each trial timed alone
 
 

@@ -3,7 +3,9 @@
 Per trial (from the rows it reported to Ray Tune, ``tune/<trial>/result.json``):
 ``success_rate`` and ``final_error_median_m`` (of the final evaluation in ``summary.json``),
 ``wall_time_s`` (all training segments kept), ``steps_to_95`` and ``time_to_95_s`` (the first
-periodic evaluation with success >= 95%; missing if never reached). Per grid point and metric,
+periodic evaluation with success >= 95%; missing if never reached), ``steps_to_target`` and
+``time_to_target_s`` (the first evaluation meeting the sweep's ``target``, its training time
+without the evaluations). Per grid point and metric,
 over the seeds that have a value: ``n``, ``mean``, ``median``, ``iqm`` (interquartile mean,
 ``scipy.stats.trim_mean(x, 0.25)``, as in rliable) and ``ci_low``/``ci_high``, a 95% percentile
 bootstrap confidence interval of the IQM (``scipy.stats.bootstrap``, 2000 resamples, fixed
@@ -35,6 +37,8 @@ METRIC_ROWS = (
     ("wall_time_s", "wall time [s]", 1.0, "{:.1f}"),
     ("steps_to_95", "steps to 95% success [k]", 1e-3, "{:.0f}"),
     ("time_to_95_s", "time to 95% success [s]", 1.0, "{:.1f}"),
+    ("steps_to_target", "steps to target [k]", 1e-3, "{:.0f}"),
+    ("time_to_target_s", "time to target [s]", 1.0, "{:.1f}"),
 )
 CI_LEVEL = 0.95
 N_RESAMPLES = 2000
@@ -97,12 +101,15 @@ def read_rows(tune_trial_dir: Path) -> tuple[list[dict[str, Any]], dict[str, Any
     return [evals[k] for k in sorted(evals)], final
 
 
-def trial_record(name: str, point: str, seed: int | None, sweep_dir: Path, error=None):
-    """One trial's row: status, final metrics, steps/time to 95% success, its curve."""
+def trial_record(name: str, point: str, seed: int | None, sweep_dir: Path, error=None, target=None):
+    """One trial's row: status, final metrics, steps/time to 95% success and to ``target``
+    (a :class:`~quadgym.sweeps.space.Target`; its time is the row's ``train_time_s``, the
+    evaluations left out), its curve."""
     rows, final = read_rows(sweep_dir / "tune" / name)
     params_json = sweep_dir / "tune" / name / "params.json"
     params = json.loads(params_json.read_text()).get("search") if params_json.is_file() else None
     first = next((r for r in rows if (r.get("success_rate") or 0) >= SUCCESS_LEVEL), None)
+    hit = None if target is None else next((r for r in rows if target.reached(r)), None)
     last = final or (rows[-1] if rows else {})
     status = "done" if final else ("error" if error else "stopped")
     return {
@@ -118,6 +125,8 @@ def trial_record(name: str, point: str, seed: int | None, sweep_dir: Path, error
         "wall_time_s": last.get("wall_time_s"),
         "steps_to_95": None if first is None else first["timesteps"],
         "time_to_95_s": None if first is None else first["wall_time_s"],
+        "steps_to_target": None if hit is None else hit["timesteps"],
+        "time_to_target_s": None if hit is None else hit.get("train_time_s"),
         "resumed_from_timesteps": None if final is None else final.get("resumed_from_timesteps"),
         "params": params,
         "last": {k: v for k, v in last.items() if isinstance(v, (int, float, str, bool))},
@@ -136,11 +145,11 @@ def collect(spec: SweepSpec, sweep_dir: Path, errors: Mapping[str, Any] | None =
     errors = errors or {}
     if spec.search is None:
         return [
-            trial_record(t.name, t.point, t.seed, sweep_dir, errors.get(t.name))
+            trial_record(t.name, t.point, t.seed, sweep_dir, errors.get(t.name), spec.target)
             for t in spec.trials
         ]
     names = sorted(p.name for p in (sweep_dir / "tune").glob("search__*") if p.is_dir())
-    return [trial_record(n, n, spec.seeds[0], sweep_dir, errors.get(n)) for n in names]
+    return [trial_record(n, n, spec.seeds[0], sweep_dir, errors.get(n), spec.target) for n in names]
 
 
 def aggregate(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
@@ -247,6 +256,8 @@ TRIAL_FIELDS = (
     "wall_time_s",
     "steps_to_95",
     "time_to_95_s",
+    "steps_to_target",
+    "time_to_target_s",
     "resumed_from_timesteps",
     "error",
     "run_dir",

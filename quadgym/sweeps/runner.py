@@ -114,7 +114,7 @@ def _trainable(spec: SweepSpec, sweep_dir: Path):
         run_trial,
         sweep_dir=str(sweep_dir),
         base=spec.base,
-        target=None if s is None else s.target,
+        target=spec.target,
         stop_at_target=s is not None and s.metric in TARGET_METRICS,
     )
     return tune.with_resources(fn, {"cpu": spec.resources.cpus_per_trial})
@@ -132,7 +132,9 @@ def _search_config(spec: SweepSpec) -> dict[str, Any]:
             metric=s.metric,
             mode=s.mode,
             seed=spec.seeds[0],
-            points_to_evaluate=[dict(p) for p in s.start_points] or None,
+            # Tune hands Optuna the flattened param space: "search/<dotted key>"
+            points_to_evaluate=[{f"search/{k}": v for k, v in p.items()} for p in s.start_points]
+            or None,
         )
     else:
         out.update(metric=s.metric, mode=s.mode)

@@ -25,7 +25,7 @@ METRICS = {
     "steps_to_target": "min",
     "time_to_target_s": "min",
 }
-#: Metrics measured against ``search.target``; a trial that reaches the target stops there.
+#: Metrics measured against the sweep's ``target``; a search trial stops when it reaches it.
 TARGET_METRICS = ("steps_to_target", "time_to_target_s")
 #: Search distributions (``ray.tune.<name>``) -> number of arguments (None: a list).
 DISTRIBUTIONS = {
@@ -45,7 +45,6 @@ SEARCH_KEYS = (
     "num_samples",
     "algorithm",
     "scheduler",
-    "target",
     "start_points",
 )
 
@@ -94,7 +93,6 @@ class Search:
     num_samples: int
     algorithm: str = "optuna"
     scheduler: Scheduler | None = None
-    target: Target = Target()
     start_points: tuple[dict[str, Any], ...] = ()  # tried first (Optuna's points_to_evaluate)
 
 
@@ -173,15 +171,16 @@ def _scheduler(sched: Any) -> Scheduler | None:
     return scheduler
 
 
-def _target(value: Any) -> Target:
+def parse_target(value: Any) -> Target:
+    """The sweep's ``target`` section (None: 95 % success, no error bound)."""
     if value is None:
         return Target()
     if not isinstance(value, Mapping):
-        raise ConfigError(f"search.target: expected a mapping, got {value!r}")
-    target = from_dict(Target, value, prefix="search.target")
-    check_number("search.target.success_rate", target.success_rate, ge=0.0, le=1.0)
+        raise ConfigError(f"target: expected a mapping, got {value!r}")
+    target = from_dict(Target, value, prefix="target")
+    check_number("target.success_rate", target.success_rate, ge=0.0, le=1.0)
     if target.final_error_median_m is not None:
-        check_number("search.target.final_error_median_m", target.final_error_median_m, gt=0.0)
+        check_number("target.final_error_median_m", target.final_error_median_m, gt=0.0)
     return target
 
 
@@ -230,7 +229,6 @@ def parse_search(value: Any, grid_given: bool) -> Search | None:
         )
     parsed = {str(k): _space_entry(str(k), v) for k, v in space.items()}
     return Search(
-        target=_target(value.get("target")),
         start_points=_start_points(value.get("start_points"), parsed),
         space=parsed,
         metric=metric,
@@ -250,5 +248,6 @@ __all__ = [
     "Target",
     "check_int",
     "parse_search",
+    "parse_target",
     "space_corners",
 ]

@@ -11,6 +11,7 @@ A sweep file (``configs/sweeps/hover_seeds.yaml``)::
     seeds: 5                     # a count (seeds 0..4) or a list [0, 7, 9]
     resources: {cpus_per_trial: 1, max_concurrent_trials: 0}   # 0: as many as fit
     max_failures: 3              # retries of a trial whose worker dies (from its checkpoint)
+    target: {success_rate: 0.95, final_error_median_m: 0.02}   # steps/time to target
     search:                      # instead of a grid: Optuna samples the space
       space:
         ppo.learning_rate: {loguniform: [1.0e-4, 2.0e-3]}
@@ -21,6 +22,7 @@ A sweep file (``configs/sweeps/hover_seeds.yaml``)::
       num_samples: 20
       algorithm: optuna          # or random
       scheduler: {type: asha, grace_period: 500000, reduction_factor: 3}   # or null
+      start_points: [{...}]      # values of every space key, tried first (optuna)
 
 Everything here is checked, and every trial's :class:`~quadgym.training.TrainConfig` is built,
 before Ray starts: errors are :class:`~quadgym.config.ConfigError` naming the key. Ray is not
@@ -44,10 +46,28 @@ from quadgym.config import (
     resolve_config_path,
     to_dict,
 )
-from quadgym.sweeps.space import METRICS, Search, check_int, parse_search, space_corners
+from quadgym.sweeps.space import (
+    METRICS,
+    Search,
+    Target,
+    check_int,
+    parse_search,
+    parse_target,
+    space_corners,
+)
 from quadgym.training import TrainConfig, load_train_config
 
-SWEEP_KEYS = ("name", "base", "set", "grid", "seeds", "search", "resources", "max_failures")
+SWEEP_KEYS = (
+    "name",
+    "base",
+    "set",
+    "grid",
+    "seeds",
+    "search",
+    "target",
+    "resources",
+    "max_failures",
+)
 _SAFE = re.compile(r"[^A-Za-z0-9._=,+-]+")
 
 
@@ -79,6 +99,7 @@ class SweepSpec:
     grid: tuple[tuple[str, tuple], ...] = ()
     seeds: tuple[int, ...] = (0,)
     search: Search | None = None
+    target: Target = field(default_factory=Target)
     resources: Resources = field(default_factory=Resources)
     max_failures: int = 3
     trials: tuple[TrialSpec, ...] = ()
@@ -99,7 +120,9 @@ class SweepSpec:
                 "num_samples": s.num_samples,
                 "algorithm": s.algorithm,
                 "scheduler": None if s.scheduler is None else to_dict(s.scheduler),
+                "start_points": [dict(p) for p in s.start_points],
             }
+        out["target"] = to_dict(self.target)
         out["resources"] = to_dict(self.resources)
         out["max_failures"] = self.max_failures
         return out
@@ -233,6 +256,7 @@ def build_sweep(data: Mapping[str, Any], name: str, overrides: Sequence[str] = (
         grid=grid,
         seeds=seeds,
         search=search,
+        target=parse_target(data.get("target")),
         resources=resources,
         max_failures=check_int(data.get("max_failures", 3), "max_failures", 0),
         trials=tuple(trials),

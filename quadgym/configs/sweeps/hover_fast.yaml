@@ -14,6 +14,7 @@ set:
   train.checkpoint_freq: 0
   train.tensorboard: false
 seeds: [0]
+target: {success_rate: 0.95, final_error_median_m: 0.02}
 resources: {cpus_per_trial: 1, max_concurrent_trials: 1}
 search:
   space:
@@ -38,7 +39,6 @@ search:
       ppo.policy_kwargs.log_std_init: -1.0
       train.update_threads: 1
   metric: time_to_target_s
-  target: {success_rate: 0.95, final_error_median_m: 0.02}
   num_samples: 20
   algorithm: optuna
   scheduler: {type: asha, grace_period: 393216, reduction_factor: 2}

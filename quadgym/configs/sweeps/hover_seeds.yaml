@@ -4,6 +4,7 @@
 name: hover_seeds
 base: hover_ppo
 seeds: 5
+target: {success_rate: 0.95, final_error_median_m: 0.02}   # time/steps to target per seed
 resources:
   cpus_per_trial: 1
 max_failures: 3
