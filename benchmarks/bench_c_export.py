@@ -25,6 +25,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from reference import reference_figure  # benchmarks/reference.py (run as a script)
+
 from quadgym.evaluation import PPOAgent
 from quadgym.export import OnnxPolicy, export_policy
 from quadgym.export.c_build import (
@@ -41,7 +43,6 @@ from quadgym.export.extract import verification_observations
 from quadgym.training import load_train_config, train
 
 TARGET_FLASH_B = 32 * 1024
-REFERENCE = Path("/work/shared/bench/reference_workload.py")
 TINY = [
     "train.num_envs=4",
     "ppo.n_steps=64",
@@ -191,9 +192,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         cortex_m4_report(tmp / "c", tmp)
         host_report(tmp / "c", run, tmp, args.calls)
-    if REFERENCE.is_file():
-        ref = subprocess.run([sys.executable, str(REFERENCE)], capture_output=True, text=True)
-        print(f"reference workload ({REFERENCE}): {ref.stdout.strip()} s (nominal machine 0.9 s)")
+    print(f"reference workload: {reference_figure()}")
     return 0
 
 

@@ -21,22 +21,10 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
-
-REFERENCE = Path("/work/shared/bench/reference_workload.py")
-
-
-def reference_seconds() -> str:
-    """The reference workload's output (its time in s), or 'n/a'."""
-    if not REFERENCE.is_file():
-        return "n/a"
-    out = subprocess.run([sys.executable, str(REFERENCE)], capture_output=True, text=True)
-    return out.stdout.strip().splitlines()[-1] if out.stdout.strip() else "n/a"
+from reference import reference_figure  # benchmarks/reference.py (run as a script)
 
 
 def steps_per_second(env, steps: int, repeats: int) -> tuple[float, float]:
@@ -64,7 +52,7 @@ def throughput(args) -> None:
     for name, env in (("swap 512 x 8 (downwash, contacts)", fleet), ("hover 4096", hover)):
         best, median = steps_per_second(env, args.steps, args.repeats)
         print(f"{name}: {best / 1e6:.3f} M drone-steps/s best, {median / 1e6:.3f} M median")
-    print(f"reference workload: {reference_seconds()} (nominal machine 0.9 s)")
+    print(f"reference workload: {reference_figure()}")
 
 
 def compare(args) -> None:
@@ -90,7 +78,7 @@ def compare(args) -> None:
     for r in rows:
         pairs = r.get("collision_pairs", [])
         print(f"{r['agent']}: collisions in {len(pairs)} episodes {pairs[:8]}")
-    print(f"reference workload: {reference_seconds()} (nominal machine 0.9 s)")
+    print(f"reference workload: {reference_figure()}")
 
 
 def main() -> None:

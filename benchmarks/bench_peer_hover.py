@@ -37,14 +37,13 @@ import json
 import os
 import statistics
 import subprocess
-import sys
 import time
 from collections.abc import Callable
 
 import numpy as np
+from reference import reference_figure  # benchmarks/reference.py (run as a script)
 
 ENV_ID = "quadgym/Hover-v0"
-REFERENCE = "/work/shared/bench/reference_workload.py"
 N_ACTIONS = 256  # pre-drawn actions, cycled
 CHUNK = 16  # steps between clock reads
 TARGET_RATIO = 2.0
@@ -194,16 +193,6 @@ def merge(a: dict, b: dict) -> dict:
                 "steps_per_episode": statistics.mean(episodes) if episodes else None,
             }
     return merged
-
-
-def reference_figure() -> str:
-    """The reference workload's printed seconds (run with this python), or why not."""
-    if not os.path.exists(REFERENCE):
-        return f"unavailable ({REFERENCE} not found)"
-    proc = subprocess.run([sys.executable, REFERENCE], capture_output=True, text=True)
-    if proc.returncode != 0:
-        return f"unavailable ({(proc.stderr.strip().splitlines() or ['error'])[-1]})"
-    return f"{proc.stdout.strip()} s (nominal machine 0.9 s)"
 
 
 def summary(rates: list[list[float]]) -> tuple[float, float, float, float]:

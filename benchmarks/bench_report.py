@@ -15,11 +15,12 @@ from __future__ import annotations
 import argparse
 import shutil
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from reference import reference_figure  # benchmarks/reference.py (run as a script)
 
 from quadgym.dynamics import QuadrotorParams
 from quadgym.envs import load_task_config
@@ -28,7 +29,6 @@ from quadgym.evaluation.metrics import evaluate_trajectories
 from quadgym.evaluation.report import cell_episodes, write_report
 from quadgym.evaluation.rollout import compare
 
-REFERENCE = Path("/work/shared/bench/reference_workload.py")
 FLAGS = [
     "--no-sandbox",
     "--disable-gpu",
@@ -141,9 +141,7 @@ def main() -> int:
                 f"load time in headless Chromium over {len(times)} loads: median "
                 f"{statistics.median(times):.2f} s, max {max(times):.2f} s (target <= 2 s)"
             )
-    if REFERENCE.is_file():
-        ref = subprocess.run([sys.executable, str(REFERENCE)], capture_output=True, text=True)
-        print(f"reference workload: {ref.stdout.strip()} (nominal machine 0.9 s)")
+    print(f"reference workload: {reference_figure()}")
     return 0
 
 

@@ -34,9 +34,10 @@ import sys  # noqa: E402
 import tempfile  # noqa: E402
 from pathlib import Path  # noqa: E402
 
+from reference import reference_s  # noqa: E402  (benchmarks/reference.py, run as a script)
+
 from quadgym.training import load_train_config, train  # noqa: E402
 
-REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "bench" / "reference_workload.py"
 TARGET_TIME_S = 10.0
 TARGET_MAX_TIME_S = 15.0  # no seed over this (nominal)
 TARGET_SUCCESS = 0.95
@@ -55,17 +56,6 @@ def stop_after(seconds: float):
             return time.perf_counter() - self.t0 < seconds
 
     return StopAfter()
-
-
-def reference_s() -> float | None:
-    """What ``reference_workload.py`` prints (s; nominal machine 0.9), or None where absent."""
-    if not REFERENCE.is_file():
-        return None
-    out = subprocess.run([sys.executable, str(REFERENCE)], capture_output=True, text=True)
-    try:
-        return float(out.stdout.strip().splitlines()[-1])
-    except (ValueError, IndexError):
-        return None
 
 
 def from_start(row: dict, out: dict) -> float:

@@ -19,7 +19,7 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_train_hover import reference_s
+from reference import reference_s
 
 DEFAULT_VARIANTS = [
     "tanh, 1 thread:ppo.policy_kwargs.activation_fn=tanh",

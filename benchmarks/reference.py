@@ -1,0 +1,34 @@
+"""The machine's speed figure every benchmark prints beside its wall times.
+
+``../shared/bench/reference_workload.py`` (beside the checkout) prints seconds; the issues'
+wall-time targets hold where it prints about 0.9 s, so a time measured where it prints R
+compares with a target T as ``time <= T * R / 0.9``.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "bench" / "reference_workload.py"
+NOMINAL_S = 0.9
+
+
+def reference_s() -> float | None:
+    """What ``reference_workload.py`` prints (s), or None where it is absent or fails."""
+    if not REFERENCE.is_file():
+        return None
+    out = subprocess.run([sys.executable, str(REFERENCE)], capture_output=True, text=True)
+    try:
+        return float(out.stdout.strip().splitlines()[-1])
+    except (ValueError, IndexError):
+        return None
+
+
+def reference_figure() -> str:
+    """The figure as a phrase to print: ``2.31 s (nominal machine 0.9 s)`` or why not."""
+    ref = reference_s()
+    if ref is None:
+        return f"unavailable ({REFERENCE} missing or failed)"
+    return f"{ref:.3g} s (nominal machine {NOMINAL_S} s)"
