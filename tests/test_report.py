@@ -168,7 +168,7 @@ def test_cell_episodes_decimate_to_the_display_rate_and_keep_the_data():
             for k, i in enumerate(idx):
                 w, x, y, z = q[k]
                 front = [1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)]
-                R = np.array(rotation_rows(*traj.attitude[i, e])).reshape(3, 3)
+                R = np.array(rotation_rows(traj.attitude[i, e])).reshape(3, 3)
                 np.testing.assert_allclose(front, R[:, 0], atol=1e-3)
             rotor = np.reshape(run["rotor"], (-1, 4))
             np.testing.assert_allclose(rotor[-1], traj.rotor_commands[length - 1, e], atol=1e-4)
@@ -302,7 +302,7 @@ def test_report_loads_offline_draws_and_the_slider_moves_the_vehicle(browser, tm
             k = traj.length[0] if sample == -1 else 0
             p = traj.position[k, 0]
             np.testing.assert_allclose(drone["position_enu"], ned_to_enu(p), atol=1e-3)
-            R = np.array(rotation_rows(*traj.attitude[k, 0])).reshape(3, 3)
+            R = np.array(rotation_rows(traj.attitude[k, 0])).reshape(3, 3)
             front = p + drone["scale"] * 0.31 * R[:, 0]  # rotor 1 on body +x ("+" layout)
             np.testing.assert_allclose(drone["front_enu"], ned_to_enu(front), atol=2e-3)
     moved = np.subtract(

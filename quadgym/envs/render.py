@@ -38,7 +38,7 @@ def _enu(p):
 def draw_state(ax, x: np.ndarray, target: np.ndarray, params) -> None:
     """Draw state ``x`` (16,) and ``target`` (3,) (NED) on the 3-D axes ``ax`` (cleared)."""
     ax.cla()
-    R = np.array(rotation_rows(*x[0:3])).reshape(3, 3)
+    R = np.array(rotation_rows(x[0:3])).reshape(3, 3)
     pos = x[9:12]
     rotors = (R @ (params.arm_length_m * ARMS_BODY).T).T + pos
     for a, b, color in ((0, 2, "tab:red"), (1, 3, "tab:blue")):
@@ -108,7 +108,7 @@ class _LivePanel:
 
     def update(self, x: np.ndarray, target: np.ndarray, params) -> None:
         """Move the body to state ``x`` (16,) and the marker to ``target`` (3,), NED."""
-        R = np.array(rotation_rows(*x[0:3])).reshape(3, 3)
+        R = np.array(rotation_rows(x[0:3])).reshape(3, 3)
         rotors = (R @ (params.arm_length_m * ARMS_BODY).T).T + x[9:12]
         for line, (a, b) in zip(self.arms, ((0, 2), (1, 3))):
             line.set_data_3d(*_enu(np.stack([rotors[a], rotors[b]])))

@@ -249,7 +249,8 @@ class _Recording:
 def _world_velocity(x: np.ndarray, params: QuadrotorParams) -> np.ndarray:
     """World-frame (NED) velocity ``(N, 3)`` of states ``x`` ``(N, 16)``."""
     X = x.T
-    return core.world_velocity(X, core.rotation_rows(X[S.PHI], X[S.THETA], X[S.PSI]), params).T
+    rot = core.rotation_rows(X[S.EULER])
+    return np.array(core.velocity_world(X, rot, params.model == "simplified")).T
 
 
 def compare(

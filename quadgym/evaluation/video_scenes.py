@@ -29,7 +29,7 @@ def enu(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def body_points(pos: np.ndarray, euler: np.ndarray, arm_m: float) -> tuple[np.ndarray, list]:
     """Rotor hub positions (4, 3) and rotor disc outlines (4 x (17, 3)), NED world."""
-    R = np.array(rotation_rows(*np.asarray(euler, dtype=np.float64))).reshape(3, 3)
+    R = np.array(rotation_rows(np.asarray(euler, dtype=np.float64))).reshape(3, 3)
     hubs = (R @ (arm_m * ROTOR_ARMS).T).T + pos
     ring = 0.35 * arm_m * np.stack([np.cos(_CIRCLE), np.sin(_CIRCLE), 0 * _CIRCLE], axis=1)
     discs = [(R @ ring.T).T + h for h in hubs]

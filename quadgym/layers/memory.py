@@ -10,10 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from quadgym.dynamics import state as S
 from quadgym.tasks.config import TaskConfig
 from quadgym.tasks.core import push
-from quadgym.tasks.observation import ObservationLayout, integrate_error
+from quadgym.tasks.observation import ObservationLayout, integrate_error, rotor_entries
 
 
 class ErrorIntegral:
@@ -32,9 +31,9 @@ class ErrorIntegral:
         """Zero at reset."""
         return {"err_integral": np.zeros((3, n))}
 
-    def advance(self, integral: np.ndarray, err: list, dist: np.ndarray) -> dict:
-        """One step of the integral of ``err`` (3 rows)."""
-        return {"err_integral": np.array(integrate_error(integral, err, dist, self.cfg, self.dt))}
+    def advance(self, integral: np.ndarray, err: np.ndarray, dist: np.ndarray) -> dict:
+        """One step of the integral of ``err`` ``(3, N)``."""
+        return {"err_integral": integrate_error(integral, err, dist, self.cfg, self.dt)}
 
 
 class History:
@@ -48,16 +47,12 @@ class History:
         """The layer, or None when ``observation.history_steps`` is 0."""
         return cls(cfg, layout) if cfg.observation.history_steps else None
 
-    def rotor_entries(self, x: np.ndarray) -> list:
-        """The rotor observation entries of states ``x`` (4 rows)."""
-        lay = self.layout
-        return [x[S.OMEGA1 + i] * lay.rotor_gain - lay.rotor_offset for i in range(4)]
-
     def initial(self, x: np.ndarray) -> dict:
         """The start's rotor entries and zero actions, repeated."""
-        entry = np.concatenate([self.rotor_entries(x), np.zeros((4, x.shape[1]))])
+        entry = np.concatenate([rotor_entries(self.layout, x), np.zeros((4, x.shape[1]))])
         return {"history": np.repeat(entry[None], self.steps, axis=0)}
 
     def advance(self, history: np.ndarray, x_before: np.ndarray, prev_action) -> dict:
         """Push the step before this one: its rotors and its previous action."""
-        return {"history": push(history, [*self.rotor_entries(x_before), *prev_action])}
+        entry = np.concatenate([rotor_entries(self.layout, x_before), prev_action])
+        return {"history": push(history, entry)}

@@ -40,7 +40,7 @@ class WindLayer:
             gust = wind.sample_gust(rng, n, self.cfg)
         else:
             turbulence, gust = wind.sample_turbulence(rng, air_mean, self.dryden)
-        rot = rotation_rows(x[S.PHI], x[S.THETA], x[S.PSI])
+        rot = rotation_rows(x[S.EULER])
         air = [a + g for a, g in zip(air_mean, gust)]
         vel = velocity_world(x, rot, simplified)
         d = np.array(wind.wind_disturbance(air, vel, rot, self.cfg.force_per_speed_N_s_m))

@@ -30,7 +30,6 @@ from quadgym.layers.memory import ErrorIntegral, History
 from quadgym.layers.randomization import RandomizationLayer, sample_delays
 from quadgym.layers.wind import WindLayer
 from quadgym.sensors import imu
-from quadgym.tasks import rewards
 from quadgym.tasks.actions import build_action_mode
 from quadgym.tasks.config import TaskConfig
 from quadgym.tasks.core import (
@@ -41,7 +40,8 @@ from quadgym.tasks.core import (
     sample_start,
     velocity_world,
 )
-from quadgym.tasks.observation import ObservationLayout, ObsInputs, observation_components
+from quadgym.tasks.observation import ObservationLayout, ObsInputs, observation_entries
+from quadgym.tasks.rewards import StepReward
 from quadgym.tasks.state import TaskState, scatter
 
 FLYING = 0
@@ -104,6 +104,7 @@ class Task:
         self._end_names = np.array(("time_limit", *self.reason_names[1:]), dtype=object)
         crash = [bool(name) and name not in self.success_reasons for name in self.reason_names]
         self._crash_table = np.array(crash)
+        self.step_reward = StepReward(cfg.reward, self.has_waypoints)
         self._build_layers(cfg, params)
 
     def _build_layers(self, cfg: TaskConfig, params: QuadrotorParams) -> None:
@@ -219,8 +220,7 @@ class Task:
         if self.action_latency is not None:
             state = state._replace(**self.action_latency.initial(action_delay, n))
         if self.obs_latency is not None:
-            rot = rotation_rows(x[S.PHI], x[S.THETA], x[S.PSI])
-            first = self._components(state, rot, velocity_world(x, rot, self.simplified))
+            first = self._components(state, *self.kinematics(x))
             state = state._replace(**self.obs_latency.initial(first, obs_delay, rng, n))
         return state
 
@@ -237,14 +237,11 @@ class Task:
 
     def observation(self, state: TaskState) -> np.ndarray:
         """Observation ``(N, D)`` float32 (layout ``self.layout``)."""
-        x = state.x
-        rot = rotation_rows(x[S.PHI], x[S.THETA], x[S.PSI])
-        return self._observe(state, rot, velocity_world(x, rot, self.simplified))
+        return self._observe(state, *self.kinematics(state.x))
 
     def terminal(self, state: TaskState) -> np.ndarray:
         """Termination reason code ``(N,)`` int64 after a step (``reason_names``; 0 = flying)."""
-        x = state.x
-        return self._code(state, rotation_rows(x[S.PHI], x[S.THETA], x[S.PSI]))
+        return self._code(state, rotation_rows(state.x[S.EULER]))
 
     def crashed(self, code: np.ndarray) -> np.ndarray:
         """Whether each code is a crash: a termination that is not a success reason."""
@@ -252,9 +249,7 @@ class Task:
 
     def reward(self, state: TaskState, action, next_state: TaskState) -> np.ndarray:
         """Per-step reward ``(N,)`` of ``action`` taking ``state`` to ``next_state``."""
-        x = next_state.x
-        rot = rotation_rows(x[S.PHI], x[S.THETA], x[S.PSI])
-        vel = velocity_world(x, rot, self.simplified)
+        rot, vel = self.kinematics(next_state.x)
         return self._reward(state, action, next_state, rot, vel, self._code(next_state, rot))
 
     def info(self, state: TaskState, code=None, done=None) -> dict:
@@ -303,19 +298,23 @@ class Task:
         x, nonfinite = physics_step(self.dynamics, s.x, cmd, s.disturbance, s.coeffs)
         return x, nonfinite, s.rate_integral, queue, {}
 
+    def kinematics(self, x: np.ndarray) -> tuple[tuple, list]:
+        """``(the 9 entries of R, the 3 of the world velocity)``, ``(N,)`` rows, of states
+        ``x``: computed once per step and handed to every function of it."""
+        rot = rotation_rows(x[S.EULER])
+        return rot, velocity_world(x, rot, self.simplified)
+
     def _advance(self, s: TaskState, a, rng):
         """(next state, rotation entries, world velocity) of one step."""
         x, nonfinite, integral, action_queue, own = self._actuate(s, a)
-        rot = rotation_rows(x[S.PHI], x[S.THETA], x[S.PSI])
-        vel = velocity_world(x, rot, self.simplified)
+        rot, vel = self.kinematics(x)
         fields: dict = {}
         if self.wind is not None:
             fields |= self.wind.advance(s, rot, vel, rng)
         if self.imu is not None:
             d = fields.get("disturbance", s.disturbance)
             fields |= self.imu.advance(x, d, s.coeffs, s.attitude_est, rng)
-        tgt = current_target(s.targets, s.target_index, self.num_targets)
-        err = [x[S.X] - tgt[0], x[S.Y] - tgt[1], x[S.Z] - tgt[2]]
+        err = x[S.POSITION] - current_target(s.targets, s.target_index, self.num_targets)
         dist = norm3(err)
         index = s.target_index
         reached = self.reached(dist)
@@ -355,41 +354,37 @@ class Task:
         return self.own_terminal(s, rot, code)
 
     def _reward(self, s: TaskState, a, nxt: TaskState, rot, vel, code) -> np.ndarray:
-        crashed = self.crashed(code)
-        return rewards.reward(self.cfg.reward, s, a, nxt, rot, vel, crashed, self.has_waypoints)
+        return self.step_reward(s, a, nxt, rot, vel, self.crashed(code))
 
     def _observe(self, s: TaskState, rot, vel) -> np.ndarray:
         """The observation ``(N, D)`` float32, clipped to the layout bounds."""
         if self.obs_latency is not None:
-            comps = ObservationLatency.seen(s)
+            entries = ObservationLatency.seen(s)
         else:
-            comps = self._components(s, rot, vel)
-        obs = np.array(comps).T.astype(np.float32)
+            entries = self._components(s, rot, vel)
+        obs = entries.T.astype(np.float32)
         np.minimum(obs, self.layout.high, out=obs)
         np.maximum(obs, self.layout.low, out=obs)
         return obs
 
-    def _components(self, s: TaskState, rot, vel) -> list:
-        """The observation entries (float64 rows, unclipped) of state ``s``."""
+    def _components(self, s: TaskState, rot, vel) -> np.ndarray:
+        """The observation entries ``(D, N)`` (float64, unclipped) of state ``s``."""
         x, k = s.x, self.num_targets
         tgt = current_target(s.targets, s.target_index, k)
-        err = [x[S.X] - tgt[0], x[S.Y] - tgt[1], x[S.Z] - tgt[2]]
         if self.imu is not None:
             euler, rates, obs_rot, acc = s.attitude_est, s.gyro, None, s.accel
         else:
-            euler, rates = [x[S.PHI], x[S.THETA], x[S.PSI]], [x[S.P], x[S.Q], x[S.R]]
-            obs_rot, acc = rot, None
+            euler, rates, obs_rot, acc = x[S.EULER], x[S.BODY_RATES], rot, None
             if self.cfg.observation.accelerometer:
                 acc = imu.accelerometer(x, s.disturbance, s.coeffs)
         next_rel = None
         if "next_target" in self.layout.slices:
-            nxt = current_target(s.targets, s.target_index + 1, k)
-            next_rel = [nxt[i] - tgt[i] for i in range(3)]
+            next_rel = current_target(s.targets, s.target_index + 1, k) - tgt
         vel, extra = self._reference_inputs(s, vel)
-        history = None if s.history is None else list(s.history.reshape(-1, s.num_envs))
+        history = None if s.history is None else s.history.reshape(-1, s.num_envs)
         inputs = ObsInputs(
             x=x,
-            err=err,
+            err=x[S.POSITION] - tgt,
             vel=vel,
             euler=euler,
             rot=obs_rot,
@@ -397,12 +392,11 @@ class Task:
             acc=acc,
             prev_action=s.prev_action,
             next_rel=next_rel,
-            m=np,
             err_integral=s.err_integral,
             history=history,
             **extra,
         )
-        return observation_components(self.layout, inputs)
+        return observation_entries(self.layout, inputs)
 
     def _reference_inputs(self, s: TaskState, vel):
         """(velocity relative to the target, extra ObsInputs fields): the target is at rest

@@ -1,8 +1,8 @@
 """Kinematic and array helpers shared by the tasks and layers.
 
-Task code works on *components*: one ``(N,)`` row of a ``(k, N)`` struct-of-arrays, the env
-axis last (``m`` is the math namespace, NumPy; :mod:`quadgym.dynamics.ops`). Nothing here
-keeps state.
+Task code works on ``(N,)`` rows and ``(k, N)`` blocks of a struct-of-arrays, the env axis last
+(``x[S.EULER]`` is the ``(3, N)`` block of the Euler angles; one NumPy call serves a block).
+Nothing here keeps state.
 """
 
 from __future__ import annotations
@@ -14,25 +14,24 @@ import numpy as np
 from quadgym.dynamics import QuadrotorParams
 from quadgym.dynamics import state as S
 from quadgym.dynamics.model import rotation_terms
-from quadgym.dynamics.ops import ARRAY_OPS
 
 
-def rotation_rows(phi, theta, psi, m=ARRAY_OPS) -> tuple:
-    """Body-to-world rotation R = Rz(psi) Ry(theta) Rx(phi) (docs/model.md "Frames"), 9 entries."""
-    return rotation_terms(
-        m.sin(phi), m.cos(phi), m.sin(theta), m.cos(theta), m.sin(psi), m.cos(psi)
-    )
+def rotation_rows(euler) -> tuple:
+    """Body-to-world R = Rz(psi) Ry(theta) Rx(phi) (docs/model.md "Frames") of the Euler angles
+    ``euler`` ``(3, ...)``: its 9 row-major entries, each shaped like one angle."""
+    sin, cos = np.sin(euler), np.cos(euler)
+    return rotation_terms(sin[0], cos[0], sin[1], cos[1], sin[2], cos[2])
 
 
-def quaternion_from_euler(phi, theta, psi, m=ARRAY_OPS) -> tuple:
+def quaternion_from_euler(phi, theta, psi) -> tuple:
     """Unit quaternion ``(q0, q1, q2, q3)`` of Z-Y-X Euler angles, sign-canonical (q0 >= 0).
 
     Seed section 2.3.3: ``q = cos(a/2) + sin(a/2) e``; q and -q are the same rotation, so the
     sign is fixed to keep observations continuous.
     """
-    c1, s1 = m.cos(0.5 * phi), m.sin(0.5 * phi)
-    c2, s2 = m.cos(0.5 * theta), m.sin(0.5 * theta)
-    c3, s3 = m.cos(0.5 * psi), m.sin(0.5 * psi)
+    c1, s1 = np.cos(0.5 * phi), np.sin(0.5 * phi)
+    c2, s2 = np.cos(0.5 * theta), np.sin(0.5 * theta)
+    c3, s3 = np.cos(0.5 * psi), np.sin(0.5 * psi)
     q0 = c1 * c2 * c3 + s1 * s2 * s3
     q1 = s1 * c2 * c3 - c1 * s2 * s3
     q2 = c1 * s2 * c3 + s1 * c2 * s3
@@ -56,7 +55,7 @@ def quaternion_to_rotation(q0, q1, q2, q3) -> tuple:
     )
 
 
-def velocity_world(x, rot, simplified: bool) -> list:
+def velocity_world(x: np.ndarray, rot, simplified: bool) -> list:
     """World-frame (NED) velocity, 3 components: ``R [u v w]``, or the state (simplified)."""
     u, v, w = x[S.U], x[S.V], x[S.W]
     if simplified:
@@ -68,14 +67,9 @@ def velocity_world(x, rot, simplified: bool) -> list:
     ]
 
 
-def world_velocity(X: np.ndarray, rot: tuple, params: QuadrotorParams) -> np.ndarray:
-    """World-frame velocity ``(3, N)`` of a ``(16, N)`` state (array form of velocity_world)."""
-    return np.array(velocity_world(X, rot, params.model == "simplified"))
-
-
-def norm3(v, m=ARRAY_OPS):
-    """Euclidean norm of 3 components."""
-    return m.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+def norm3(v):
+    """Euclidean norm of 3 components (rows of a block, or a list of them)."""
+    return np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
 
 
 def push(queue: np.ndarray, item) -> np.ndarray:

@@ -39,7 +39,6 @@ from quadgym.dynamics.model import rotor_wrench
 from quadgym.fleet.contacts import pairwise_distance_m, swept_contacts_path
 from quadgym.fleet.formations import FleetConfig
 from quadgym.fleet.neighbours import nearest_neighbours
-from quadgym.tasks import rewards
 from quadgym.tasks.base import FLYING, Task
 from quadgym.tasks.config import TaskConfig
 from quadgym.tasks.core import physics_step, rotation_rows
@@ -187,7 +186,7 @@ class FleetTask(Task):
         )[0]
         pos = group_rows(x[S.POSITION], k).transpose(1, 2, 0)  # (G, K, 3)
         force = downwash_force_world(pos, group_rows(thrust, k), self.downwash)
-        rot = rotation_rows(x[S.PHI], x[S.THETA], x[S.PSI])
+        rot = rotation_rows(x[S.EULER])
         d = np.array(body_disturbance(force.reshape(-1, 3).T, rot))
         return d if d_wind is None else d_wind + d
 
@@ -231,7 +230,7 @@ class FleetTask(Task):
         """A single drone's reward; its own crash (or collision) pays the crash penalty,
         minus the proximity term."""
         crashed = self.crashed(super()._code(nxt, rot))
-        r = rewards.reward(self.cfg.reward, s, a, nxt, rot, vel, crashed, self.has_waypoints)
+        r = self.step_reward(s, a, nxt, rot, vel, crashed)
         f = self.fleet
         if self.num_drones > 1 and f.proximity_penalty > 0:
             pos = group_rows(nxt.x[S.POSITION], self.num_drones).transpose(1, 2, 0)

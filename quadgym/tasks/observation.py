@@ -31,8 +31,10 @@ observation back to the vehicle state *as the agent sees it* (see there).
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 
@@ -188,7 +190,7 @@ class ObservationLayout:
         att = obs[:, sl["attitude"]].T
         if self.attitude == "euler":
             euler = [np.arctan2(att[2 * k], att[2 * k + 1]) for k in range(3)]
-            rot = rotation_rows(*euler)
+            rot = rotation_rows(euler)
         else:
             rot = quaternion_to_rotation(*att) if self.attitude == "quaternion" else tuple(att)
             euler = [
@@ -239,47 +241,47 @@ class ObservationLayout:
         }
 
 
-@dataclass(frozen=True)
-class ObsInputs:
-    """What the observation terms are made of (components: floats or ``(N,)`` rows).
+Block = np.ndarray | Sequence[np.ndarray]
+"""A ``(k, N)`` block of an observation term: an array, or a sequence of k ``(N,)`` rows."""
+
+
+class ObsInputs(NamedTuple):
+    """What the observation terms are made of (:data:`Block` values).
 
     ``euler``/``rot``/``rates`` are what the agent's attitude and rate sensing report (the
-    filter estimate and gyro in IMU mode, else the truth); ``rot`` may be None (then built
-    from ``euler`` when a term needs it).
+    filter estimate and gyro in IMU mode, else the truth); ``rot`` (the 9 entries of R) may be
+    None (then built from ``euler`` when a term needs it).
     """
 
-    x: object
-    err: list
-    vel: list
-    euler: list
-    rot: tuple | None
-    rates: list
-    acc: list | None
-    prev_action: list
-    next_rel: list | None
-    m: object
-    ref_vel: list | None = None
-    ref_acc: list | None = None
-    lookahead: list | None = None
-    err_integral: list | None = None
-    history: list | None = None
-    own: dict | None = None  # a task's own terms: name -> rows (``ObservationLayout.with_terms``)
+    x: np.ndarray
+    err: Block
+    vel: Block
+    euler: Block
+    rot: Block | None
+    rates: Block
+    acc: Block | None
+    prev_action: Block
+    next_rel: Block | None
+    ref_vel: Block | None = None
+    ref_acc: Block | None = None
+    lookahead: Block | None = None
+    err_integral: Block | None = None
+    history: Block | None = None
+    own: dict | None = None  # a task's own terms: name -> Block (``ObservationLayout.with_terms``)
 
 
-def _attitude(layout: ObservationLayout, o: ObsInputs) -> list:
-    m = o.m
+def _attitude(layout: ObservationLayout, o: ObsInputs):
     if layout.attitude == "rotation_matrix":
-        return list(o.rot if o.rot is not None else rotation_rows(*o.euler, m))
+        return o.rot if o.rot is not None else rotation_rows(o.euler)
     if layout.attitude == "quaternion":
-        return list(quaternion_from_euler(*o.euler, m))
-    out = []
-    for angle in o.euler:
-        out += [m.sin(angle), m.cos(angle)]
-    return out
+        return quaternion_from_euler(*o.euler)
+    sin, cos = np.sin(o.euler), np.cos(o.euler)  # sin_phi, cos_phi, sin_theta, ...
+    return np.stack([sin, cos], axis=1).reshape(6, -1)
 
 
-def _rotors(layout: ObservationLayout, o: ObsInputs) -> list:
-    return [o.x[S.OMEGA1 + i] * layout.rotor_gain - layout.rotor_offset for i in range(4)]
+def rotor_entries(layout: ObservationLayout, x: np.ndarray) -> np.ndarray:
+    """The ``rotors`` entries ``(4, N)`` of states ``x`` ``(16, N)``."""
+    return x[S.ROTORS] * layout.rotor_gain - layout.rotor_offset
 
 
 TERM_VALUES = {
@@ -287,7 +289,7 @@ TERM_VALUES = {
     "vel": lambda layout, o: o.vel,
     "attitude": _attitude,
     "rates": lambda layout, o: o.rates,
-    "rotors": _rotors,
+    "rotors": lambda layout, o: rotor_entries(layout, o.x),
     "acc": lambda layout, o: o.acc,
     "prev_action": lambda layout, o: o.prev_action,
     "next_target": lambda layout, o: o.next_rel,
@@ -297,27 +299,26 @@ TERM_VALUES = {
     "err_integral": lambda layout, o: o.err_integral,
     "history": lambda layout, o: o.history,
 }
-"""Term name -> ``f(layout, inputs)`` giving its components (add a term: one entry here and
-one ObsTerm in :meth:`ObservationLayout.from_config`)."""
+"""Term name -> ``f(layout, inputs)`` giving its ``(k, N)`` block (add a term: one entry here
+and one ObsTerm in :meth:`ObservationLayout.from_config`)."""
 
 
-def observation_components(layout: ObservationLayout, inputs: ObsInputs) -> list:
-    """All entries of the observation, in layout order, as components (float64)."""
-    out: list = []
+def observation_entries(layout: ObservationLayout, inputs: ObsInputs) -> np.ndarray:
+    """All entries of the observation ``(D, N)`` float64, in layout order (unclipped)."""
+    blocks = []
     for term in layout.terms:
         value = TERM_VALUES.get(term.name)
-        out.extend(inputs.own[term.name] if value is None else value(layout, inputs))
-    return out
+        blocks.append(inputs.own[term.name] if value is None else value(layout, inputs))
+    return np.concatenate(blocks)
 
 
-def integrate_error(integral, err: list, dist, cfg, dt: float) -> list:
-    """One step of the ``err_integral`` term (components): ``clip(I + dt e, +-limit)``, with
+def integrate_error(integral: np.ndarray, err: np.ndarray, dist, cfg, dt: float) -> np.ndarray:
+    """One step of the ``err_integral`` term ``(3, N)``: ``clip(I + dt e, +-limit)``, with
     ``e`` counted only while ``dist < error_integral_radius_m`` when that is > 0."""
     lim, radius = cfg.error_integral_limit_m_s, cfg.error_integral_radius_m
     if radius > 0:  # conditional integration (a bool factor: 1 or 0)
-        inside = dist < radius
-        err = [e * inside for e in err]
-    return [np.minimum(np.maximum(i + dt * e, -lim), lim) for i, e in zip(integral, err)]
+        err = err * (dist < radius)
+    return np.minimum(np.maximum(integral + dt * err, -lim), lim)
 
 
 def noise_std(noise: dict, layout: ObservationLayout) -> list | None:

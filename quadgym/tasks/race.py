@@ -404,7 +404,7 @@ class RaceTask(Task):
         x, rc = s.x, self.race
         batch = self.tracks(s.task_fields)
         pos = x[S.POSITION].T
-        rot = rotation_matrices(rotation_rows(x[S.PHI], x[S.THETA], x[S.PSI]))
+        rot = rotation_matrices(rotation_rows(x[S.EULER]))
         gate = s.task_fields["race"][COUNTER].astype(np.int64)
         centre, normal = next_gates_body(batch, gate, pos, rot, rc.next_gates)
         own = {"gates": np.concatenate([centre, normal], axis=-1).reshape(s.num_envs, -1).T}

@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -15,32 +16,44 @@ from quadgym.tasks.core import norm3
 _TWO_PI = 2.0 * math.pi
 
 
-def reward(w: RewardConfig, s, a, nxt, rot, vel, crashed, waypoints: bool):
-    """Reward of the step ``s`` -> ``nxt`` under action ``a`` (rows); ``rot`` the rotation
-    entries and ``vel`` the world velocity of ``nxt``; ``crashed`` ``(N,)`` bool: the step
-    ended in a crash; ``waypoints``: pay ``w.waypoint`` per target reached."""
-    m, x, dist = np, nxt.x, nxt.distance_m
-    tilt = m.arccos(m.minimum(m.maximum(rot[8], -1.0), 1.0))
-    yaw_err = (x[S.PSI] + math.pi) % _TWO_PI - math.pi
-    act2 = (a * a).sum(axis=0)
-    da = a - s.prev_action
-    da2 = (da * da).sum(axis=0)
-    rates = x[S.BODY_RATES]
-    r = (
-        w.alive
-        - w.position * dist
-        + w.precision * m.exp(dist * (-1.0 / w.precision_scale_m))
-        - w.velocity * norm3(vel, m)
-        - w.attitude * tilt
-        - w.yaw * m.abs(yaw_err)
-        - w.body_rate * m.sqrt((rates * rates).sum(axis=0))
-        - w.action * act2
-        - w.action_rate * da2
-    )
-    r = r - w.crash * crashed
-    if waypoints:
-        r = r + w.waypoint * (nxt.target_index - s.target_index)
-    return r
+class StepReward:
+    """The per-step reward of ``RewardConfig`` ``w``; ``waypoints``: pay ``w.waypoint`` per
+    target reached (a task with waypoints).
+
+    The weights are kept as ``(1,)`` arrays: NumPy multiplies a row by one of those faster
+    than by a Python float (no scalar conversion per call), with the same numbers.
+    """
+
+    def __init__(self, w: RewardConfig, waypoints: bool) -> None:
+        weights = {name: np.array([value]) for name, value in vars(w).items()}
+        weights["precision_rate_1_m"] = np.array([-1.0 / w.precision_scale_m])
+        self.w = SimpleNamespace(**weights)
+        self.waypoints = waypoints
+
+    def __call__(self, s, a, nxt, rot, vel, crashed) -> np.ndarray:
+        """Reward ``(N,)`` of the step ``s`` -> ``nxt`` under clipped action ``a`` ``(4, N)``;
+        ``rot`` the 9 rotation entries and ``vel`` the 3 world velocity components of ``nxt``
+        (rows); ``crashed`` ``(N,)`` bool: the step ended in a crash."""
+        w, x, dist = self.w, nxt.x, nxt.distance_m
+        tilt = np.arccos(np.minimum(np.maximum(rot[8], -1.0), 1.0))  # R22 = cos(tilt)
+        yaw_err = (x[S.PSI] + math.pi) % _TWO_PI - math.pi
+        rates = x[S.BODY_RATES]
+        da = a - s.prev_action
+        r = (
+            w.alive
+            - w.position * dist
+            + w.precision * np.exp(dist * w.precision_rate_1_m)
+            - w.velocity * norm3(vel)
+            - w.attitude * tilt
+            - w.yaw * np.abs(yaw_err)
+            - w.body_rate * np.sqrt((rates * rates).sum(axis=0))
+            - w.action * (a * a).sum(axis=0)
+            - w.action_rate * (da * da).sum(axis=0)
+            - w.crash * crashed
+        )
+        if self.waypoints:
+            r = r + w.waypoint * (nxt.target_index - s.target_index)
+        return r
 
 
-__all__ = ["reward"]
+__all__ = ["StepReward"]
