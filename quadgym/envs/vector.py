@@ -6,7 +6,6 @@ actions, runs autoreset, builds spaces and renders; the task's pure functions do
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -286,13 +285,10 @@ class QuadVectorEnv(gym.vector.VectorEnv):
                 raise ValueError(
                     f"actions must have shape ({self.num_envs}, 4), got {np.shape(actions)}"
                 )
-        a = arr.astype(np.float64)
-        # A finite sum proves all entries finite; only otherwise look element by element.
-        with np.errstate(over="ignore", invalid="ignore"):
-            finite = math.isfinite(a.sum())
-        if not finite and not np.isfinite(a).all():
+        a = arr.T.astype(np.float64)
+        if not np.isfinite(a).all():
             raise ValueError("actions contain NaN or inf")
-        return np.minimum(np.maximum(a.T, -1.0), 1.0)
+        return np.minimum(np.maximum(a, -1.0), 1.0)
 
     def step(self, actions):
         """Step all N envs with ``actions`` ``(N, 4)`` in [-1, 1] (out-of-range is clipped)."""
@@ -305,22 +301,23 @@ class QuadVectorEnv(gym.vector.VectorEnv):
         truncated = (self._state.steps >= self.max_steps) & ~terminated
         done = terminated | truncated
         mode = self.autoreset_mode
-        if mode == AutoresetMode.NEXT_STEP:
+        # count_nonzero, not any(): the same answer without a ufunc reduction's call overhead
+        restart = mode == AutoresetMode.NEXT_STEP and np.count_nonzero(self._autoreset) > 0
+        if restart:
             # Envs that ended last step start their next episode now; this step's results of
             # theirs are dropped (reward 0, no flags), as Gymnasium's NEXT_STEP defines.
             prev = self._autoreset
-            if prev.any():
-                terminated[prev] = False
-                truncated[prev] = False
-                done &= ~prev
-                rew[prev] = 0.0
-            infos = core.info(self._state, code, done) if done.any() else {}
-            if prev.any():
+            terminated[prev] = False
+            truncated[prev] = False
+            done &= ~prev
+            rew[prev] = 0.0
+        ended = np.count_nonzero(done) > 0
+        infos = core.info(self._state, code, done) if ended else {}
+        if mode == AutoresetMode.NEXT_STEP:
+            if restart:
                 obs[prev] = self._reset_envs(prev)
             self._autoreset = done
-            return obs, rew, terminated, truncated, infos
-        infos = core.info(self._state, code, done) if done.any() else {}
-        if mode == AutoresetMode.SAME_STEP and done.any():
+        elif mode == AutoresetMode.SAME_STEP and ended:
             obs, infos = self._same_step_reset(obs, infos, done)
         return obs, rew, terminated, truncated, infos
 
