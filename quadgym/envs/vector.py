@@ -238,8 +238,10 @@ class QuadVectorEnv(gym.vector.VectorEnv):
         mask = self._reset_mask(options)
         if self._state is None and not mask.all():
             raise ValueError("the first reset() must reset every env (no reset_mask)")
-        self._reset_envs(mask)
+        first = self._reset_envs(mask)
         self._autoreset[mask] = False
+        if first is not None and len(first) == self.num_envs:  # every env starts anew
+            return first, {}
         return self.task_core.observation(self._state), {}
 
     def _reset_mask(self, options) -> np.ndarray:

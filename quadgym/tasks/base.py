@@ -94,10 +94,10 @@ class Task:
         self.simplified = params.model == "simplified"
         self.num_targets = self.count_targets(cfg)
         t = cfg.termination
-        self.limits = SimpleNamespace(
-            max_distance_m=t.max_distance_m,
-            ground_z_m=t.ground_z_m,
-            cos_max_tilt=float(np.cos(t.max_tilt_rad)),
+        self.limits = SimpleNamespace(  # (1,) arrays: compared faster than Python floats
+            max_distance_m=np.array([t.max_distance_m]),
+            ground_z_m=np.array([t.ground_z_m]),
+            cos_max_tilt=np.array([np.cos(t.max_tilt_rad)]),
         )
         self.reason_names = ("", *COMMON_REASONS, *self.reasons)
         self.codes = {name: i for i, name in enumerate(self.reason_names) if name}
