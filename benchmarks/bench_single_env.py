@@ -12,8 +12,9 @@ Each checkout runs in worker processes of its own (both hold a package named ``q
 with its memory layout); the parent asks the workers in turn, A B A B ... then back, for one
 timed batch each, so drifting load on a shared machine hits both alike. Printed per figure:
 best and median env-steps/s of each checkout, the median of the per-round ratios
-new/baseline, and the reference workload's time (``/work/shared/bench/reference_workload.py``;
-the issues' targets hold where it prints 0.9 s).
+new/baseline, and the reference workload's time before and after the timing
+(``/work/shared/bench/reference_workload.py``; the issues' targets hold where it prints 0.9 s;
+the target is scaled by the mean of the two).
 
 Run:  python benchmarks/bench_single_env.py --baseline DIR [--rounds 9] [--only single]
 (``DIR`` e.g. the commit before a change: ``git worktree add /tmp/old <commit>``.) Without
@@ -170,6 +171,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         if args.only in (None, name)
     ]
+    ref_before = reference_seconds()
     # Several processes per checkout, alternating: a process's own speed (its memory layout,
     # the core it lands on) varies by a few percent, which one process per side would read
     # as a difference between the checkouts.
@@ -184,19 +186,22 @@ def main(argv: list[str] | None = None) -> int:
             w.close()
     print(f"{ENV_ID}, 50 Hz, RK4 x1, fixed action (hover), {args.rounds} interleaved rounds")
     _report(checkouts, figures, results)
-    ref = reference_seconds()
-    print(f"reference workload: {ref} s (the targets hold where it prints {NOMINAL_REFERENCE_S})")
+    refs = [ref_before, reference_seconds()]
+    print(
+        f"reference workload before / after: {refs[0]} / {refs[1]} s (the targets hold where "
+        f"it prints {NOMINAL_REFERENCE_S})"
+    )
     if "single" not in results:
         return 0
     single = median(r for wr in results["single"][0] for r in wr)
     try:
-        scaled = TARGET_SINGLE * NOMINAL_REFERENCE_S / float(ref)
-    except ValueError:
+        scaled = TARGET_SINGLE * NOMINAL_REFERENCE_S / statistics.fmean(map(float, refs))
+    except ValueError:  # no reference workload on this machine
         return 0
     verdict = "OK" if single >= scaled else "MISSED"
     print(
-        f"target single env >= {TARGET_SINGLE:,.0f} steps/s nominal = {scaled:,.0f} here: "
-        f"{single:,.0f} (median) {verdict}"
+        f"target single env >= {TARGET_SINGLE:,.0f} steps/s nominal = {scaled:,.0f} here (at the "
+        f"mean reference): {single:,.0f} (median) {verdict}"
     )
     return 0
 

@@ -275,8 +275,8 @@ def _attitude(layout: ObservationLayout, o: ObsInputs):
         return o.rot if o.rot is not None else rotation_rows(o.euler)
     if layout.attitude == "quaternion":
         return quaternion_from_euler(*o.euler)
-    sin, cos = np.sin(o.euler), np.cos(o.euler)  # sin_phi, cos_phi, sin_theta, ...
-    return np.stack([sin, cos], axis=1).reshape(6, -1)
+    sin, cos = np.sin(o.euler), np.cos(o.euler)
+    return [sin[0], cos[0], sin[1], cos[1], sin[2], cos[2]]
 
 
 def rotor_entries(layout: ObservationLayout, x: np.ndarray) -> np.ndarray:
