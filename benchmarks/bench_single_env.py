@@ -34,13 +34,12 @@ import time
 from pathlib import Path
 from statistics import median
 
-from bench_fleet import reference_seconds
+from reference import NOMINAL_S, reference_s
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 ENV_ID = "quadgym/Hover-v0"
 TARGET_SINGLE = 12_000.0
-NOMINAL_REFERENCE_S = 0.9
 
 
 def _worker(checkout: str, num_envs: int) -> None:
@@ -171,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         if args.only in (None, name)
     ]
-    ref_before = reference_seconds()
+    ref_before = reference_s()
     # Several processes per checkout, alternating: a process's own speed (its memory layout,
     # the core it lands on) varies by a few percent, which one process per side would read
     # as a difference between the checkouts.
@@ -186,18 +185,17 @@ def main(argv: list[str] | None = None) -> int:
             w.close()
     print(f"{ENV_ID}, 50 Hz, RK4 x1, fixed action (hover), {args.rounds} interleaved rounds")
     _report(checkouts, figures, results)
-    refs = [ref_before, reference_seconds()]
+    refs = [ref_before, reference_s()]
     print(
         f"reference workload before / after: {refs[0]} / {refs[1]} s (the targets hold where "
-        f"it prints {NOMINAL_REFERENCE_S})"
+        f"it prints {NOMINAL_S})"
     )
     if "single" not in results:
         return 0
     single = median(r for wr in results["single"][0] for r in wr)
-    try:
-        scaled = TARGET_SINGLE * NOMINAL_REFERENCE_S / statistics.fmean(map(float, refs))
-    except ValueError:  # no reference workload on this machine
+    if None in refs:  # no reference workload on this machine
         return 0
+    scaled = TARGET_SINGLE * NOMINAL_S / statistics.fmean(refs)
     verdict = "OK" if single >= scaled else "MISSED"
     print(
         f"target single env >= {TARGET_SINGLE:,.0f} steps/s nominal = {scaled:,.0f} here (at the "
