@@ -28,6 +28,14 @@ GATE_FIELDS = (
 )
 POLE_FIELDS = ("pole_xy_m", "pole_radius_m", "pole_height_m")
 BOX_FIELDS = ("box_center_m", "box_half_m", "box_yaw_rad")
+GATE_TABLE = (
+    *(f"r{i}{j}" for i in range(3) for j in range(3)),  # gate-to-world R[i, j]
+    *("cx", "cy", "cz", "half_width", "half_height"),
+    *("top_z", "bottom_z", "left_y", "right_y"),  # bar centres in the gate frame
+    *("bar_hx", "flat_hy", "flat_hz", "side_hy", "side_hz", "outer_hz"),  # bar half extents
+)
+"""Rows of :attr:`TrackBatch.gate_table`; ``GT[name]`` is a row's index."""
+GT = {name: i for i, name in enumerate(GATE_TABLE)}
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,6 +119,35 @@ class TrackBatch:
         return rot_z(self.box_yaw_rad)
 
     @cached_property
+    def box_bound_m(self) -> np.ndarray:
+        """``(N, B)`` radius of the sphere around each box centre holding the box."""
+        return np.linalg.norm(self.box_half_m, axis=-1)
+
+    @cached_property
+    def gate_table(self) -> np.ndarray:
+        """``(GATE_ROWS, N G)``: per gate (column ``env * G + gate``, env-major) what a gate
+        test needs, named by :data:`GATE_TABLE`, so one ``take`` of a column per env
+        gathers it: the gate-to-world rotation row by row, the centre, the half opening, the
+        bar centres' offsets and the bars' half extents (:attr:`gate_bars`, gate frame)."""
+        n, g = self.gate_center_m.shape[:2]
+        bar_c, bar_h = self.gate_bars
+        hw, hh = self.gate_half_opening_m[..., 0], self.gate_half_opening_m[..., 1]
+        rows = [
+            *np.moveaxis(self.gate_rotation.reshape(n, g, 9), -1, 0),
+            *np.moveaxis(self.gate_center_m, -1, 0),
+            hw,
+            hh,
+            bar_c[..., 0, 2],  # top bar centre z (the bars: top, bottom, left, right)
+            bar_c[..., 1, 2],  # bottom bar centre z
+            bar_c[..., 2, 1],  # left bar centre y
+            bar_c[..., 3, 1],  # right bar centre y
+            *np.moveaxis(bar_h[..., 0, :], -1, 0),  # top/bottom bars (x: every bar's)
+            *np.moveaxis(bar_h[..., 2, 1:], -1, 0),  # side bars' y and z
+            hh + self.gate_frame_width_m,  # the outer box's half height
+        ]
+        return np.stack([np.broadcast_to(r, (n, g)).reshape(n * g) for r in rows])
+
+    @cached_property
     def gate_bars(self) -> tuple[np.ndarray, np.ndarray]:
         """Centres and half extents ``(N, G, 4, 3)`` of the frame bars, in the gate frame."""
         return frame_bars(self.gate_half_opening_m, self.gate_frame_width_m, self.gate_depth_m)
@@ -136,6 +173,25 @@ class TrackBatch:
         halves = np.concatenate([half.reshape(n, 4 * g, 3), self.box_half_m], axis=1)
         is_frame = np.arange(centers.shape[1]) < 4 * g
         return centers, rots, halves, is_frame
+
+    def head(self, k: int) -> TrackBatch:
+        """The first ``k`` envs as views, keeping the derived arrays computed so far (sliced),
+        so a batch of the first envs costs no recomputation (a reset's new episodes)."""
+        if k == self.num_envs:
+            return self
+        names = [f.name for f in dataclasses.fields(self) if f.name != "laps"]
+        out = TrackBatch(**{name: getattr(self, name)[:k] for name in names}, laps=self.laps)
+        if "gate_table" in self.__dict__:  # env-major columns: the first k envs lead
+            out.__dict__["gate_table"] = self.gate_table[:, : k * self.num_gates]
+        for name in ("gate_rotation", "box_rotation", "gate_bound_m", "box_bound_m"):
+            if name in self.__dict__:
+                out.__dict__[name] = self.__dict__[name][:k]
+        if "gate_bars" in self.__dict__:
+            out.__dict__["gate_bars"] = tuple(a[:k] for a in self.gate_bars)
+        if "solid_boxes" in self.__dict__:
+            *per_env, is_frame = self.solid_boxes
+            out.__dict__["solid_boxes"] = (*(a[:k] for a in per_env), is_frame)
+        return out
 
     # ------------------------------------------------------------------ editing
     def replace(self, **changes) -> TrackBatch:

@@ -255,7 +255,7 @@ class RaceTask(Task):
         self.pool_starts = np.array([[*t.start.position_m, t.start.yaw_rad] for t in tracks])
         self.total_gates = self.pool.num_gates * self.laps
         self.per_env = self.perturbs or rc.level == 3  # envs fly tracks of their own
-        self._cache: tuple = (None, None)
+        self._cache: tuple = ()
         self._shared: TrackBatch | None = None
 
     @staticmethod
@@ -311,13 +311,16 @@ class RaceTask(Task):
         rebuilt from the task fields when a reset replaced them (memos, not state)."""
         n = fields["track_gates"].shape[1]
         if not self.per_env:  # levels 0-1: one track for all, its derived arrays kept
-            if self._shared is None or self._shared.num_envs != n:
+            if self._shared is None or self._shared.num_envs < n:
                 self._shared = take(self.pool, np.zeros(n, dtype=np.int64))
-            return self._shared
+            return self._shared.head(n)  # views: a reset's k new envs cost nothing
         key = (id(fields["track_gates"]), id(fields["track_poles"]), id(fields["track_boxes"]))
-        if self._cache[0] != key:
-            self._cache = (key, unpack_tracks(fields, self.laps))
-        return self._cache[1]
+        for memo_key, batch in self._cache:
+            if memo_key == key:
+                return batch
+        batch = unpack_tracks(fields, self.laps)
+        self._cache = ((key, batch), *self._cache[:1])  # the envs' and a reset's new ones
+        return batch
 
     # ------------------------------------------------------------ physics and events
     def _actuate(self, s: TaskState, a):
