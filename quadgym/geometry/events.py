@@ -19,7 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from quadgym.geometry.batch import TrackBatch
+from quadgym.geometry.batch import GT, TrackBatch
 
 
 def as_substeps(previous, next_=None) -> np.ndarray:
@@ -43,10 +43,35 @@ class GatePasses(NamedTuple):
     substep: np.ndarray  # segment index of the first pass, -1 if none
 
 
+def to_gate_frame(t: np.ndarray, xyz) -> list[np.ndarray]:
+    """``R^T (p - c)``: points ``xyz`` ``(3, ..., A)`` (world) in the gate frame of the
+    :attr:`TrackBatch.gate_table` columns ``t`` ``(rows, A)``, as 3 components."""
+    v = [xyz[j] - t[GT["cx"] + j] for j in range(3)]
+    # component i = sum over j of R[j, i] v_j, in that order (as a row vector times R)
+    return [t[i] * v[0] + t[3 + i] * v[1] + t[6 + i] * v[2] for i in range(3)]
+
+
+def _first_pass(table, column, xyz, begin, radius_m: float) -> np.ndarray:
+    """Per env ``(A,)``: the first segment from ``begin`` on that passes the gate in
+    ``column`` of :attr:`TrackBatch.gate_table`, or -1; ``xyz`` ``(3, S + 1, A)``."""
+    t = np.take(table, column, axis=1)  # (rows, A)
+    a = to_gate_frame(t, xyz)
+    x0, x1 = a[0][:-1], a[0][1:]
+    forward = (x0 < 0.0) & (x1 >= 0.0) & (np.arange(x0.shape[0])[:, None] >= begin)
+    s = np.where(forward, -x0 / np.where(forward, x1 - x0, 1.0), 0.0)
+    y, z = (c[:-1] + s * (c[1:] - c[:-1]) for c in a[1:])  # where it crosses the plane
+    half_w, half_h = t[GT["half_width"]] - radius_m, t[GT["half_height"]] - radius_m
+    passed = forward & (np.abs(y) <= half_w) & (np.abs(z) <= half_h)
+    return np.where(passed.any(axis=0), passed.argmax(axis=0), -1)
+
+
 def gate_passes(
     track: TrackBatch, next_gate, positions, next_positions=None, radius_m: float = 0.0
 ) -> GatePasses:
     """Which envs passed their next gate (module docstring).
+
+    Only each env's next gate is tested, on all its segments at once; the few envs that
+    pass it before their last segment test the gate after it on the segments left.
 
     Args:
         track: the envs' tracks.
@@ -56,24 +81,22 @@ def gate_passes(
         radius_m: vehicle radius; the opening shrinks by it on every side.
     """
     stack = as_substeps(positions, next_positions)
-    n, g = track.num_envs, track.num_gates
+    n, g, steps = track.num_envs, track.num_gates, stack.shape[0] - 1
+    xyz = np.ascontiguousarray(np.moveaxis(stack, -1, 0))  # (3, S + 1, N)
     counter = np.array(next_gate, dtype=np.int64, copy=True).reshape(n)
     count = np.zeros(n, dtype=np.int64)
     first = np.full(n, -1, dtype=np.int64)
-    rows = np.arange(n)
-    for k in range(stack.shape[0] - 1):
-        idx = counter % g
-        center = track.gate_center_m[rows, idx]
-        rot = track.gate_rotation[rows, idx]
-        a = np.einsum("nji,nj->ni", rot, stack[k] - center)  # R^T (p - c): gate frame
-        b = np.einsum("nji,nj->ni", rot, stack[k + 1] - center)
-        forward = (a[:, 0] < 0.0) & (b[:, 0] >= 0.0)
-        s = np.where(forward, -a[:, 0] / np.where(forward, b[:, 0] - a[:, 0], 1.0), 0.0)
-        hit = a + s[:, None] * (b - a)
-        half = track.gate_half_opening_m[rows, idx] - radius_m
-        inside = (np.abs(hit[:, 1]) <= half[:, 0]) & (np.abs(hit[:, 2]) <= half[:, 1])
-        passed = forward & inside
-        counter += passed
-        count += passed
-        first = np.where(passed & (first < 0), k, first)
+    envs, begin = np.arange(n), np.zeros(n, dtype=np.int64)  # to test from segment begin on
+    while envs.size:
+        column = envs * g + counter[envs] % g
+        points = xyz if envs.size == n else xyz[..., envs]
+        k = _first_pass(track.gate_table, column, points, begin, radius_m)
+        passed = k >= 0
+        envs, k = envs[passed], k[passed]
+        counter[envs] += 1
+        count[envs] += 1
+        first[envs] = np.where(first[envs] < 0, k, first[envs])
+        begin = k + 1
+        keep = begin < steps
+        envs, begin = envs[keep], begin[keep]
     return GatePasses(count, counter, first)
