@@ -27,15 +27,12 @@ from typing import NamedTuple
 import numpy as np
 
 from quadgym.geometry.batch import TrackBatch
-from quadgym.geometry.distance import (
-    box_sdf,
-    cylinder_sdf,
-    min_along_segments,
-)
+from quadgym.geometry.broadphase import Pairs, bar_pairs, box_pairs, make_path, pole_pairs
+from quadgym.geometry.distance import min_along_segments
 from quadgym.geometry.events import as_substeps
 
 KINDS = ("none", "gate_frame", "pole", "box", "ground")
-NONE, GATE_FRAME, POLE, BOX, GROUND = range(len(KINDS))
+NONE, GATE_FRAME, POLE, BOX, GROUND = range(len(KINDS))  # broadphase uses the same codes
 END_STEP = 1e-7  # fraction of a segment probed at its ends (the minimum there is exact to it)
 
 
@@ -56,97 +53,33 @@ class Contacts(NamedTuple):
         return np.asarray(KINDS)[self.kind]
 
 
-class _Pairs(NamedTuple):
-    """Candidate (segment, solid) pairs of one shape family, in the solid's own frame."""
-
-    seg: np.ndarray  # (K,) segment index
-    kind: np.ndarray  # (K,) KINDS code
-    q0: np.ndarray  # (K, 3) segment start in the solid's frame (world for poles)
-    q1: np.ndarray  # (K, 3) segment end
-    params: tuple  # per-pair arrays passed to sdf
-    sdf: object  # sdf(points (k, 3), *params) -> (k,)
-
-    def distance(self, q, idx=None) -> np.ndarray:
-        """Signed distance of points ``q`` (one per pair, or per pair in ``idx``)."""
-        params = self.params if idx is None else tuple(a[idx] for a in self.params)
-        return self.sdf(q, *params)
-
-
-def _near(centers, bound, mid, half_length, env, reach):
-    """``(seg, obj)`` whose bounding sphere may be within ``reach`` of the segment: the
-    segment lies within half its length of its midpoint ``mid``."""
-    c = centers[env]
-    d = [c[..., k] - mid[:, None, k] for k in range(3)]
-    dist = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
-    return np.nonzero(dist - half_length[:, None] - bound[env] <= reach)
-
-
-def _take(a: np.ndarray, flat: np.ndarray) -> np.ndarray:
-    """Rows ``flat`` of ``a`` ``(N, G, ...)`` seen as ``(N * G, ...)``."""
-    return np.take(a.reshape(-1, *a.shape[2:]), flat, axis=0)
-
-
-def _to_frame(rot, center, p):
-    """``R^T (p - c)`` for ``(K, 3, 3)``, ``(K, 3)``, ``(K, 3)`` (row vector times R)."""
-    return np.matmul((p - center)[:, None, :], rot)[:, 0]
-
-
-def _bar_pairs(track: TrackBatch, p0, p1, env, half_length, reach) -> _Pairs:
-    """Frame bars of the gates whose bounding sphere is within reach, in the gate's frame."""
-    mid = 0.5 * (p0 + p1)
-    seg, gate = _near(track.gate_center_m, track.gate_bound_m, mid, half_length, env, reach)
-    flat = env[seg] * track.num_gates + gate  # one take per array beats (env, gate) indexing
-    rot, center = (_take(a, flat) for a in (track.gate_rotation, track.gate_center_m))
-    bar_c, bar_h = (_take(a, flat) for a in track.gate_bars)  # (K, 4, 3) in the gate frame
-    q0 = (_to_frame(rot, center, p0[seg])[:, None] - bar_c).reshape(-1, 3)
-    q1 = (_to_frame(rot, center, p1[seg])[:, None] - bar_c).reshape(-1, 3)
-    seg = np.repeat(seg, 4)
-    return _Pairs(seg, np.full(seg.size, GATE_FRAME), q0, q1, (bar_h.reshape(-1, 3),), box_sdf)
-
-
-def _box_pairs(track: TrackBatch, p0, p1, env, half_length, reach) -> _Pairs:
-    """Obstacle boxes within reach, in the box's frame."""
-    bound = np.linalg.norm(track.box_half_m, axis=-1)
-    seg, box = _near(track.box_center_m, bound, 0.5 * (p0 + p1), half_length, env, reach)
-    e = env[seg]
-    rot, center = track.box_rotation[e, box], track.box_center_m[e, box]
-    q0, q1 = _to_frame(rot, center, p0[seg]), _to_frame(rot, center, p1[seg])
-    return _Pairs(seg, np.full(seg.size, BOX), q0, q1, (track.box_half_m[e, box],), box_sdf)
-
-
-def _pole_pairs(track: TrackBatch, p0, p1, env, half_length, reach) -> _Pairs:
-    """Poles within reach (their distance at the midpoint minus half the length)."""
-    xy, rad, hgt = track.pole_xy_m[env], track.pole_radius_m[env], track.pole_height_m[env]
-    lower = cylinder_sdf(0.5 * (p0 + p1)[:, None], xy, rad, hgt) - half_length[:, None]
-    seg, obj = np.nonzero(lower <= reach)
-    params = (xy[seg, obj], rad[seg, obj], hgt[seg, obj])
-    return _Pairs(seg, np.full(seg.size, POLE), p0[seg], p1[seg], params, cylinder_sdf)
-
-
-def _pair_minima(fam: _Pairs, d0, d1, length, best, radius_m, exact: bool) -> np.ndarray:
-    """Per pair: the exact minimum where it may be its segment's minimum (``exact``) or may
-    decide a contact with a sphere of ``radius_m`` (not ``exact``), else an upper bound
-    not below the segment's minimum (module docstring); ``d0, d1``: distances at the ends."""
+def _pair_minima(fam: Pairs, length, best, radius_m, exact: bool) -> np.ndarray:
+    """Per pair ``(K,)``: over its solids, the exact minimum where it may be its segment's
+    minimum (``exact``) or may decide a contact with a sphere of ``radius_m`` (not
+    ``exact``), else an upper bound not below the segment's minimum (module docstring)."""
+    d0, d1 = fam.d0, fam.d1
     value = np.minimum(d0, d1)
     lower = 0.5 * (d0 + d1 - length[fam.seg])
     if exact:
         # only pairs whose lower bound beats the segment's best may hold its minimum. Convex
         # along the segment: rising just after the start = minimum at the start (to
         # END_STEP * L), falling just before the end = minimum at the end
-        open_ = np.nonzero(lower < best[fam.seg])[0]
-        step = END_STEP * (fam.q1[open_] - fam.q0[open_])
-        rising = fam.distance(fam.q0[open_] + step, open_) >= d0[open_]
-        falling = ~rising & (fam.distance(fam.q1[open_] - step, open_) >= d1[open_])
-        value[open_] = np.where(rising, d0[open_], np.where(falling, d1[open_], value[open_]))
-        refine = open_[~(rising | falling)]
+        b, k = np.nonzero(lower < best[fam.seg])
+        q0, q1, params = fam.points(b, k)
+        step = END_STEP * (q1 - q0)
+        rising = fam.sdf(q0 + step, *params) >= d0[b, k]
+        falling = ~rising & (fam.sdf(q1 - step, *params) >= d1[b, k])
+        value[b, k] = np.where(rising, d0[b, k], np.where(falling, d1[b, k], value[b, k]))
+        inner = ~(rising | falling)
+        b, k, q0, q1 = b[inner], k[inner], q0[inner], q1[inner]
+        params = tuple(a[inner] for a in params)
     else:  # contact undecided by the bounds
-        refine = np.nonzero((lower <= radius_m) & (value > radius_m))[0]
-    if refine.size:
-        params = tuple(a[refine, None] for a in fam.params)  # broadcast over the samples
-        value[refine], _ = min_along_segments(
-            lambda q: fam.sdf(q, *params), fam.q0[refine], fam.q1[refine]
-        )
-    return value
+        b, k = np.nonzero((lower <= radius_m) & (value > radius_m))
+        q0, q1, params = fam.points(b, k)
+    if b.size:
+        samples = tuple(a[:, None] for a in params)  # broadcast over the samples
+        value[b, k], _ = min_along_segments(lambda q: fam.sdf(q, *samples), q0, q1)
+    return value.min(axis=0)
 
 
 def _segment_min(out, seg, values) -> None:
@@ -158,23 +91,17 @@ def _segment_min(out, seg, values) -> None:
     out[where] = np.minimum(out[where], np.minimum.reduceat(values, starts))
 
 
-def _segment_minima(families, p0, p1, ground, radius_m: float, exact: bool):
+def _segment_minima(families, length, ground, radius_m: float, exact: bool):
     """Per segment: the smallest signed distance and the kind holding it (ground included)."""
-    length = np.linalg.norm(p1 - p0, axis=1)
     upper = ground.copy()
-    ends = [(fam.distance(fam.q0), fam.distance(fam.q1)) for fam in families]
-    for fam, (d0, d1) in zip(families, ends):
-        _segment_min(upper, fam.seg, np.minimum(d0, d1))
-    values = [
-        _pair_minima(fam, d0, d1, length, upper, radius_m, exact)
-        for fam, (d0, d1) in zip(families, ends)
-    ]
+    for fam in families:
+        _segment_min(upper, fam.seg, np.minimum(fam.d0, fam.d1).min(axis=0))
+    values = [_pair_minima(fam, length, upper, radius_m, exact) for fam in families]
     best, best_kind = ground.copy(), np.full(ground.size, GROUND)
     for fam, value in zip(families, values):
         _segment_min(best, fam.seg, value)
     for fam, value in zip(families, values):
-        hold = value <= best[fam.seg]
-        best_kind[fam.seg[hold]] = fam.kind[hold]
+        best_kind[fam.seg[value <= best[fam.seg]]] = fam.kind
     return best, best_kind
 
 
@@ -194,15 +121,12 @@ def contacts(
     """
     stack = as_substeps(positions, next_positions)
     steps, n = stack.shape[0] - 1, stack.shape[1]
-    p0, p1 = stack[:-1].reshape(-1, 3), stack[1:].reshape(-1, 3)
-    env = np.tile(np.arange(n), steps)
+    path = make_path(stack)
     reach = radius_m + max_clearance_m
-    ground = -np.maximum(p0[:, 2], p1[:, 2])  # lowest altitude on the segment
-    half_length = 0.5 * np.linalg.norm(p1 - p0, axis=1)
-    families = [
-        f(track, p0, p1, env, half_length, reach) for f in (_bar_pairs, _box_pairs, _pole_pairs)
-    ]
-    best, best_kind = _segment_minima(families, p0, p1, ground, radius_m, exact_clearance)
+    ground = -np.maximum(path.p0[:, 2], path.p1[:, 2])  # lowest altitude on the segment
+    families = [f(track, path, reach) for f in (bar_pairs, box_pairs, pole_pairs)]
+    length = 2.0 * path.half_length
+    best, best_kind = _segment_minima(families, length, ground, radius_m, exact_clearance)
     clearance = (best - radius_m).reshape(steps, n)
     touching = clearance <= 0.0
     hit_any = touching.any(axis=0)
