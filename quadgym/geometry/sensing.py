@@ -18,14 +18,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from quadgym.geometry.batch import TrackBatch
+from quadgym.geometry.batch import GT, TrackBatch
 
 _TINY = 1e-12
-
-
-def _to_body(rotation_body, vectors_world):
-    """``R^T v`` for ``(N, 3, 3)`` and ``(N, ..., 3)``."""
-    return np.einsum("nji,n...j->n...i", rotation_body, vectors_world)
 
 
 def _safe(d):
@@ -137,6 +132,12 @@ def range_sensor(
     return np.minimum(t, max_range_m)
 
 
+def _body_components(rotation_body, v) -> np.ndarray:
+    """``R^T v`` ``(N, K, 3)`` of world vectors given as 3 components ``(N, K)``."""
+    r = [[rotation_body[:, j, i, None] for i in range(3)] for j in range(3)]  # R[j, i]
+    return np.stack([r[0][i] * v[0] + r[1][i] * v[1] + r[2][i] * v[2] for i in range(3)], -1)
+
+
 def next_gates_body(
     track: TrackBatch, next_gate, position_m, rotation_body, count: int = 2
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -145,26 +146,34 @@ def next_gates_body(
     Gate ``j`` ahead is ``(next_gate + j) % G``, so the last gates of a lap see the first
     gates of the next one.
     """
-    n = track.num_envs
-    idx = (np.asarray(next_gate, dtype=np.int64).reshape(n, 1) + np.arange(count)) % track.num_gates
-    rows = np.arange(n)[:, None]
-    center = track.gate_center_m[rows, idx] - np.asarray(position_m)[:, None]
-    normal = track.gate_rotation[rows, idx][..., :, 0]
-    return _to_body(rotation_body, center), _to_body(rotation_body, normal)
+    n, g = track.num_envs, track.num_gates
+    idx = (np.asarray(next_gate, dtype=np.int64).reshape(n, 1) + np.arange(count)) % g
+    t = np.take(track.gate_table, np.arange(n)[:, None] * g + idx, axis=1)  # (rows, N, count)
+    p = np.asarray(position_m, dtype=np.float64)
+    center = [t[GT["cx"] + j] - p[:, j, None] for j in range(3)]
+    normal = [t[GT[f"r{j}0"]] for j in range(3)]  # the gate frame's x axis, world
+    return _body_components(rotation_body, center), _body_components(rotation_body, normal)
 
 
-def _closest_points(track: TrackBatch, p) -> np.ndarray:
-    """Closest surface points ``(N, P + B, 3)`` of every pole and box to ``p`` ``(N, 3)``."""
+def _closest_points(track: TrackBatch, p) -> list[np.ndarray]:
+    """Closest surface points of every pole and box to ``p`` ``(N, 3)``: 3 components
+    ``(N, P + B)``, the poles first."""
     xy, rad, hgt = track.pole_xy_m, track.pole_radius_m, track.pole_height_m
-    rel = p[:, None, :2] - xy
-    rho = np.linalg.norm(rel, axis=-1, keepdims=True)
-    scale = np.minimum(1.0, rad[..., None] / np.maximum(rho, _TINY))
-    z = np.clip(p[:, None, 2], -hgt, 0.0)
-    pole_pts = np.concatenate([xy + rel * scale, z[..., None]], axis=-1)
-    rot, half = track.box_rotation, track.box_half_m
-    local = np.einsum("nbji,nbj->nbi", rot, p[:, None] - track.box_center_m)
-    box_pts = track.box_center_m + np.einsum("nbij,nbj->nbi", rot, np.clip(local, -half, half))
-    return np.concatenate([pole_pts, box_pts], axis=1)
+    rx, ry = p[:, 0, None] - xy[..., 0], p[:, 1, None] - xy[..., 1]
+    rho = np.sqrt(rx * rx + ry * ry)
+    scale = np.minimum(1.0, rad / np.maximum(rho, _TINY))
+    pole = [xy[..., 0] + rx * scale, xy[..., 1] + ry * scale, np.clip(p[:, 2, None], -hgt, 0.0)]
+    rot, half, c = track.box_rotation, track.box_half_m, track.box_center_m
+    d = [p[:, j, None] - c[..., j] for j in range(3)]
+    local = [
+        rot[..., 0, i] * d[0] + rot[..., 1, i] * d[1] + rot[..., 2, i] * d[2] for i in range(3)
+    ]
+    q = [np.clip(local[i], -half[..., i], half[..., i]) for i in range(3)]
+    box = [
+        c[..., i] + (rot[..., i, 0] * q[0] + rot[..., i, 1] * q[1] + rot[..., i, 2] * q[2])
+        for i in range(3)
+    ]
+    return [np.concatenate([pole[i], box[i]], axis=1) for i in range(3)]
 
 
 def nearest_obstacles_body(
@@ -172,21 +181,21 @@ def nearest_obstacles_body(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Vectors ``(N, count, 3)`` (body frame) to the nearest poles/boxes and distances.
 
-    Sorted nearest first; slots beyond the track's obstacles, or farther than
-    ``max_range_m``, hold a zero vector and the distance ``max_range_m`` (never NaN).
-    Inside an obstacle the vector is zero and the distance 0.
+    Sorted nearest first (ties: the lower index, poles before boxes); slots beyond the
+    track's obstacles, or farther than ``max_range_m``, hold a zero vector and the distance
+    ``max_range_m`` (never NaN). Inside an obstacle the vector is zero and the distance 0.
     """
     p = np.asarray(position_m, dtype=np.float64)
-    n = p.shape[0]
-    vec = _closest_points(track, p) - p[:, None]
-    dist = np.linalg.norm(vec, axis=-1)
-    m = dist.shape[1]
-    if m < count:
-        vec = np.concatenate([vec, np.zeros((n, count - m, 3))], axis=1)
-        dist = np.concatenate([dist, np.full((n, count - m), np.inf)], axis=1)
-    order = np.argsort(dist, axis=1, kind="stable")[:, :count]
-    rows = np.arange(n)[:, None]
-    vec, dist = vec[rows, order], dist[rows, order]
+    n, rows = p.shape[0], np.arange(p.shape[0])[:, None]
+    vec = [a - p[:, i, None] for i, a in enumerate(_closest_points(track, p))]
+    dist = np.sqrt(vec[0] * vec[0] + vec[1] * vec[1] + vec[2] * vec[2])
+    left, picks = dist.copy(), []
+    for _ in range(min(count, dist.shape[1])):  # a stable partial sort: argmin, count times
+        picks.append(left.argmin(axis=1))
+        left[rows[:, 0], picks[-1]] = np.inf
+    order = np.stack(picks, axis=1) if picks else np.zeros((n, 0), dtype=np.int64)
+    pad = count - order.shape[1]  # slots beyond the track's obstacles
+    dist = np.concatenate([dist[rows, order], np.full((n, pad), np.inf)], axis=1)
     far = dist > max_range_m
-    vec = np.where(far[..., None], 0.0, vec)
-    return _to_body(rotation_body, vec), np.where(far, max_range_m, dist)
+    vec = [np.where(far, 0.0, np.concatenate([c[rows, order], np.zeros((n, pad))], 1)) for c in vec]
+    return _body_components(rotation_body, vec), np.where(far, max_range_m, dist)
