@@ -14,7 +14,12 @@ from quadgym.geometry.generate import (
     random_track,
     random_tracks,
 )
-from quadgym.geometry.sensing import nearest_obstacles_body, next_gates_body, range_sensor
+from quadgym.geometry.sensing import (
+    fibonacci_directions,
+    nearest_obstacles_body,
+    next_gates_body,
+    range_sensor,
+)
 from quadgym.geometry.shapes import Box, Gate, Pole, StartPose
 from quadgym.geometry.track import Track, load_track, save_track, validate_track
 
@@ -31,6 +36,7 @@ __all__ = [
     "Track",
     "TrackBatch",
     "contacts",
+    "fibonacci_directions",
     "gate_passes",
     "load_track",
     "nearest_obstacles_body",

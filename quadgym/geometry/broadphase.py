@@ -65,9 +65,9 @@ def make_path(stack: np.ndarray) -> Path:
     half_length = 0.5 * np.linalg.norm(p1 - p0, axis=1)  # 2 x: the length, exactly
     mids = mid.reshape(stack.shape[0] - 1, -1, 3)
     center = mids.mean(axis=0)
-    reach = np.linalg.norm(mids - center, axis=2) + half_length.reshape(mids.shape[:2])
+    extent = np.linalg.norm(mids - center, axis=2) + half_length.reshape(mids.shape[:2])
     xyz = np.ascontiguousarray(np.moveaxis(stack, -1, 0))
-    bound = reach.max(axis=0) * (1 + SLACK) + SLACK
+    bound = extent.max(axis=0) * (1 + SLACK) + SLACK
     return Path(xyz, p0, p1, mid, half_length, center, bound)
 
 

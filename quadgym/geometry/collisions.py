@@ -8,16 +8,16 @@ the substep, and the minimum clearance (distance from the segment to the nearest
 minus the radius; negative when the segment enters a solid; clipped above at
 ``max_clearance_m``, exact below it).
 
-Exact and cheap (docs/racing.md "Events"): a broad phase keeps the (segment, solid)
-pairs within reach (a gate's bounding sphere for its 4 bars, a box's bounding sphere, a
-pole's own distance at the segment midpoint minus half the segment length); the signed
-distances at both ends give an upper bound ``min(d0, d1)`` and, the signed distance being
-1-Lipschitz, a lower bound ``(d0 + d1 - L) / 2`` on the minimum over the segment of length
-L. Convexity along the segment settles most pairs from the ends alone: a distance rising
-just after the start has its minimum at the start, one falling just before the end at the
-end (to ``END_STEP * L``). Of the rest (a closest approach inside the segment), only pairs
-whose lower bound beats the segment's best upper bound can hold its minimum; those alone
-get it exactly by the bracketing search of :func:`.distance.min_along_segments`.
+Exact and cheap (docs/racing.md "Events"): the broad phase (:mod:`.broadphase`) keeps the
+(segment, solid) pairs that may come within reach (radius plus ``max_clearance_m``), from
+lower bounds on the distance, and gives their signed distances at both ends. Those give an
+upper bound ``min(d0, d1)`` and, the signed distance being 1-Lipschitz, a lower bound
+``(d0 + d1 - L) / 2`` on the minimum over the segment of length L. Convexity along the
+segment settles most pairs from the ends alone: a distance rising just after the start has
+its minimum at the start, one falling just before the end at the end (to ``END_STEP * L``).
+Of the rest (a closest approach inside the segment), only pairs whose lower bound beats the
+segment's best upper bound can hold its minimum; those alone get it exactly by the
+bracketing search of :func:`.distance.min_along_segments`.
 """
 
 from __future__ import annotations
@@ -110,11 +110,14 @@ def contacts(
     positions,
     next_positions=None,
     radius_m: float = 0.0,
-    max_clearance_m: float = 0.5,
+    max_clearance_m=0.5,
     exact_clearance: bool = True,
 ) -> Contacts:
     """Sphere-of-``radius_m`` contacts along the substep segments (module docstring).
 
+    ``max_clearance_m`` is a float or one bound per env ``(N,)``: a caller that keeps a
+    running minimum passes it, and solids farther than it from an env are not looked at
+    (the clearance returned is clipped there; a negative bound counts as 0).
     ``exact_clearance=False`` keeps the contacts exact but takes the clearance at the
     segment ends (exact there, up to half a segment length too high between them): about
     half the cost, for training.
@@ -122,7 +125,7 @@ def contacts(
     stack = as_substeps(positions, next_positions)
     steps, n = stack.shape[0] - 1, stack.shape[1]
     path = make_path(stack)
-    reach = radius_m + max_clearance_m
+    reach = radius_m + np.maximum(max_clearance_m, 0.0)
     ground = -np.maximum(path.p0[:, 2], path.p1[:, 2])  # lowest altitude on the segment
     families = [f(track, path, reach) for f in (bar_pairs, box_pairs, pole_pairs)]
     length = 2.0 * path.half_length

@@ -107,6 +107,16 @@ def _ray_poles(origin, dirs, track: TrackBatch, max_range_m) -> np.ndarray:
     return _env_min(origin.shape[0], env, t)
 
 
+def fibonacci_directions(k: int) -> np.ndarray:
+    """``k`` unit vectors spread evenly over the sphere (golden-angle spiral), ``(k, 3)``:
+    the body-frame directions of a K-ray range sensor."""
+    i = np.arange(k) + 0.5
+    z = 1.0 - 2.0 * i / k
+    phi = np.pi * (3.0 - np.sqrt(5.0)) * i
+    r = np.sqrt(1.0 - z * z)
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+
+
 def range_sensor(
     track: TrackBatch, position_m, rotation_body, directions_body, max_range_m: float = 5.0
 ) -> np.ndarray:

@@ -385,7 +385,7 @@ class Task:
         if "next_target" in self.layout.slices:
             nxt = current_target(s.targets, s.target_index + 1, k)
             next_rel = [nxt[i] - tgt[i] for i in range(3)]
-        vel, extra = self._reference_inputs(s, vel)
+        vel, extra = self._reference_inputs(s, vel, rot)
         history = None if s.history is None else list(s.history.reshape(-1, s.num_envs))
         inputs = ObsInputs(
             x=x,
@@ -404,7 +404,8 @@ class Task:
         )
         return observation_components(self.layout, inputs)
 
-    def _reference_inputs(self, s: TaskState, vel):
+    def _reference_inputs(self, s: TaskState, vel, rot):
         """(velocity relative to the target, extra ObsInputs fields): the target is at rest
-        here; a moving target (``track.py``) subtracts its velocity and adds its terms."""
+        here; a moving target (``track.py``) subtracts its velocity and adds its terms.
+        ``rot``: the 9 entries of the state's body-to-world R (:func:`.core.rotation_rows`)."""
         return vel, {}

@@ -243,7 +243,7 @@ class FleetTask(Task):
             r = r - f.proximity_penalty * near
         return r
 
-    def _reference_inputs(self, s: TaskState, vel):
+    def _reference_inputs(self, s: TaskState, vel, rot):
         """The ``neighbours`` rows: k nearest per drone, 7 entries each (module docstring)."""
         k, f = self.num_drones, self.fleet
         pos = group_rows(s.x[S.POSITION], k).transpose(1, 2, 0)

@@ -178,7 +178,7 @@ class LandTask(Task):
         code[touched] = np.where(soft[touched], self.codes["landed"], self.codes["hard_landing"])
         return code
 
-    def _reference_inputs(self, s: TaskState, vel):
+    def _reference_inputs(self, s: TaskState, vel, rot):
         t = s.steps * self.dt
         sink = self.reference_speed(s.task_fields["start_z"], t)
         zero = np.zeros_like(sink)

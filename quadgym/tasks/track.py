@@ -132,7 +132,7 @@ class TrackTask(HoverTask):
         own = {"reference": ref, "track_stats": stats}
         return nxt._replace(task_fields=own), rot, vel
 
-    def _reference_inputs(self, s: TaskState, vel):
+    def _reference_inputs(self, s: TaskState, vel, rot):
         ref, t = s.task_fields["reference"], s.steps * self.dt
         ref_vel, ref_acc = self._velocity_accel(ref, t, np)
         here = self._position(ref, t, np)

@@ -1,0 +1,132 @@
+"""The tracks a race's envs fly, kept as task fields, and the batches the checks read.
+
+Each env's gates, poles and boxes are task fields with the env axis last
+(:func:`pack_tracks`), so level 2 (perturbed per episode) and level 3 (a random track per
+episode) give every env its own track and a reset replaces it with the rest of the state.
+:class:`RaceTracks` draws them (:meth:`RaceTracks.initial_fields`) and turns the fields back
+into the :class:`~quadgym.geometry.TrackBatch` of the geometry checks
+(:meth:`RaceTracks.batch`): at levels 0-1 every env flies the one nominal track, so a single
+batch, built once for the largest N seen, serves every call (a reset's new envs get
+:meth:`~quadgym.geometry.TrackBatch.head` views of it, derived arrays included).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from quadgym.geometry import TrackBatch, perturb, random_track
+from quadgym.tasks.race_config import RaceConfig
+
+GATE_ROWS, POLE_ROWS, BOX_ROWS = 9, 4, 7  # packed floats per gate, pole, box
+TRACK_FIELDS = ("track_gates", "track_poles", "track_boxes")
+
+
+def pack_tracks(batch: TrackBatch) -> dict[str, np.ndarray]:
+    """A TrackBatch as task fields with the env axis last (``track_gates`` ``(9 G, N)``,
+    ``track_poles`` ``(4 P, N)``, ``track_boxes`` ``(7 B, N)``)."""
+    n = batch.num_envs
+    gates = np.concatenate(
+        [
+            batch.gate_center_m,
+            batch.gate_yaw_rad[..., None],
+            batch.gate_pitch_rad[..., None],
+            batch.gate_half_opening_m,
+            batch.gate_frame_width_m[..., None],
+            batch.gate_depth_m[..., None],
+        ],
+        axis=-1,
+    )
+    poles = np.concatenate(
+        [batch.pole_xy_m, batch.pole_radius_m[..., None], batch.pole_height_m[..., None]], -1
+    )
+    boxes = np.concatenate([batch.box_center_m, batch.box_half_m, batch.box_yaw_rad[..., None]], -1)
+    return {
+        "track_gates": gates.reshape(n, -1).T.copy(),
+        "track_poles": poles.reshape(n, -1).T.copy(),
+        "track_boxes": boxes.reshape(n, -1).T.copy(),
+    }
+
+
+def unpack_tracks(fields: dict, laps: int) -> TrackBatch:
+    """Inverse of :func:`pack_tracks`."""
+    n = fields["track_gates"].shape[1]
+    g = fields["track_gates"].T.reshape(n, -1, GATE_ROWS)
+    p = fields["track_poles"].T.reshape(n, -1, POLE_ROWS)
+    b = fields["track_boxes"].T.reshape(n, -1, BOX_ROWS)
+    return TrackBatch(
+        gate_center_m=g[..., 0:3],
+        gate_yaw_rad=g[..., 3],
+        gate_pitch_rad=g[..., 4],
+        gate_half_opening_m=g[..., 5:7],
+        gate_frame_width_m=g[..., 7],
+        gate_depth_m=g[..., 8],
+        pole_xy_m=p[..., 0:2],
+        pole_radius_m=p[..., 2],
+        pole_height_m=p[..., 3],
+        box_center_m=b[..., 0:3],
+        box_half_m=b[..., 3:6],
+        box_yaw_rad=b[..., 6],
+        laps=laps,
+    )
+
+
+def take(batch: TrackBatch, idx) -> TrackBatch:
+    """The tracks ``idx`` of a batch (one per new env)."""
+    names = [f.name for f in dataclasses.fields(batch) if f.name != "laps"]
+    return TrackBatch(**{k: getattr(batch, k)[idx] for k in names}, laps=batch.laps)
+
+
+class RaceTracks:
+    """The pool of tracks of a race config, each env's draw, and the batches of the fields.
+
+    Level 3 draws from ``random_pool`` tracks generated from ``random_seed``; the other
+    levels from the nominal track, which level 2 perturbs per episode while ``perturbs``
+    (the randomization section is on; :mod:`quadgym.tasks.race` docstring).
+    """
+
+    def __init__(self, rc: RaceConfig, perturbs: bool) -> None:
+        self.race, self.perturbs = rc, perturbs
+        self.track = rc.nominal_track
+        self.laps = self.track.laps
+        if rc.level == 3:
+            gen = dataclasses.replace(rc.generator, laps=self.laps)
+            rng = np.random.default_rng(rc.random_seed)
+            tracks = [random_track(rng, gen) for _ in range(rc.random_pool)]
+        else:
+            tracks = [self.track]
+        self.pool = TrackBatch.stack(tracks)
+        self.pool_starts = np.array([[*t.start.position_m, t.start.yaw_rad] for t in tracks])
+        self.per_env = perturbs or rc.level == 3  # envs fly tracks of their own
+        self._nominal = pack_tracks(self.pool)  # one column: the track of levels 0-1
+        self._memo: tuple = ()
+        self._shared: TrackBatch | None = None
+
+    def initial_fields(self, rng: np.random.Generator, n: int) -> tuple[dict, np.ndarray]:
+        """The track fields of ``n`` new episodes and each one's pool index."""
+        if not self.per_env:
+            idx = np.zeros(n, dtype=np.int64)
+            return {k: np.repeat(v, n, axis=1) for k, v in self._nominal.items()}, idx
+        idx = rng.integers(self.pool.num_envs, size=n) if self.race.level == 3 else np.zeros(n, int)
+        batch = take(self.pool, idx)
+        if self.perturbs:
+            batch = perturb(batch, rng, self.race.perturbation)
+        return pack_tracks(batch), idx
+
+    def batch(self, fields: dict) -> TrackBatch:
+        """The envs' TrackBatch (memos, not state): the shared one at levels 0-1, else
+        rebuilt from the fields when a reset replaced them (the last two kept: the envs'
+        and a reset's new ones)."""
+        n = fields["track_gates"].shape[1]
+        if not self.per_env:
+            if self._shared is None or self._shared.num_envs < n:
+                self._shared = take(self.pool, np.zeros(n, dtype=np.int64))
+            return self._shared.head(n)
+        arrays = tuple(fields[k] for k in TRACK_FIELDS)  # held: their ids stay theirs
+        for held, batch in self._memo:
+            if all(a is b for a, b in zip(held, arrays)):
+                return batch
+        batch = unpack_tracks(fields, self.laps)
+        self._memo = ((arrays, batch), *self._memo[:1])
+        return batch
