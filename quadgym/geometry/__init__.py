@@ -14,6 +14,7 @@ from quadgym.geometry.generate import (
     random_track,
     random_tracks,
 )
+from quadgym.geometry.grid import ClearanceGrid, clearance_grid, perturbation_slack
 from quadgym.geometry.sensing import (
     fibonacci_directions,
     nearest_obstacles_body,
@@ -26,6 +27,7 @@ from quadgym.geometry.track import Track, load_track, save_track, validate_track
 __all__ = [
     "KINDS",
     "Box",
+    "ClearanceGrid",
     "Contacts",
     "Gate",
     "GatePasses",
@@ -35,6 +37,7 @@ __all__ = [
     "StartPose",
     "Track",
     "TrackBatch",
+    "clearance_grid",
     "contacts",
     "fibonacci_directions",
     "gate_passes",
@@ -42,6 +45,7 @@ __all__ = [
     "nearest_obstacles_body",
     "next_gates_body",
     "perturb",
+    "perturbation_slack",
     "random_track",
     "random_tracks",
     "range_sensor",

@@ -29,12 +29,15 @@ GATE_FIELDS = (
 POLE_FIELDS = ("pole_xy_m", "pole_radius_m", "pole_height_m")
 BOX_FIELDS = ("box_center_m", "box_half_m", "box_yaw_rad")
 GATE_TABLE = (
-    *(f"r{i}{j}" for i in range(3) for j in range(3)),  # gate-to-world R[i, j]
+    *(f"r{i}{j}" for j in range(3) for i in range(3)),  # gate-to-world R[i, j], by column
     *("cx", "cy", "cz", "half_width", "half_height"),
+    *("bar_hx", "flat_hy", "outer_hz"),  # half extents: bars' depth, outer width and height
     *("top_z", "bottom_z", "left_y", "right_y"),  # bar centres in the gate frame
-    *("bar_hx", "flat_hy", "flat_hz", "side_hy", "side_hz", "outer_hz"),  # bar half extents
+    *("flat_hz", "side_hy", "side_hz"),  # bar half extents: top/bottom z, sides y and z
 )
-"""Rows of :attr:`TrackBatch.gate_table`; ``GT[name]`` is a row's index."""
+"""Rows of :attr:`TrackBatch.gate_table`; ``GT[name]`` is a row's index. The first
+:data:`FRAME_ROWS` place a gate and bound its frame (the broad phase reads only those)."""
+FRAME_ROWS = 17
 GT = {name: i for i, name in enumerate(GATE_TABLE)}
 
 
@@ -127,23 +130,26 @@ class TrackBatch:
     def gate_table(self) -> np.ndarray:
         """``(GATE_ROWS, N G)``: per gate (column ``env * G + gate``, env-major) what a gate
         test needs, named by :data:`GATE_TABLE`, so one ``take`` of a column per env
-        gathers it: the gate-to-world rotation row by row, the centre, the half opening, the
-        bar centres' offsets and the bars' half extents (:attr:`gate_bars`, gate frame)."""
+        gathers it: the gate-to-world rotation column by column (the first: the gate's
+        normal), the centre, the half opening, the bar centres' offsets and the bars' half
+        extents (:attr:`gate_bars`, gate frame)."""
         n, g = self.gate_center_m.shape[:2]
         bar_c, bar_h = self.gate_bars
         hw, hh = self.gate_half_opening_m[..., 0], self.gate_half_opening_m[..., 1]
         rows = [
-            *np.moveaxis(self.gate_rotation.reshape(n, g, 9), -1, 0),
+            *np.moveaxis(np.swapaxes(self.gate_rotation, -1, -2).reshape(n, g, 9), -1, 0),
             *np.moveaxis(self.gate_center_m, -1, 0),
             hw,
             hh,
+            bar_h[..., 0, 0],  # every bar's half depth
+            bar_h[..., 0, 1],  # top/bottom bars' half width: the outer half width
+            hh + self.gate_frame_width_m,  # the outer half height
             bar_c[..., 0, 2],  # top bar centre z (the bars: top, bottom, left, right)
             bar_c[..., 1, 2],  # bottom bar centre z
             bar_c[..., 2, 1],  # left bar centre y
             bar_c[..., 3, 1],  # right bar centre y
-            *np.moveaxis(bar_h[..., 0, :], -1, 0),  # top/bottom bars (x: every bar's)
-            *np.moveaxis(bar_h[..., 2, 1:], -1, 0),  # side bars' y and z
-            hh + self.gate_frame_width_m,  # the outer box's half height
+            bar_h[..., 0, 2],  # top/bottom bars' half height
+            *np.moveaxis(bar_h[..., 2, 1:], -1, 0),  # side bars' half width, half height
         ]
         return np.stack([np.broadcast_to(r, (n, g)).reshape(n * g) for r in rows])
 
@@ -175,22 +181,26 @@ class TrackBatch:
         return centers, rots, halves, is_frame
 
     def head(self, k: int) -> TrackBatch:
-        """The first ``k`` envs as views, keeping the derived arrays computed so far (sliced),
-        so a batch of the first envs costs no recomputation (a reset's new episodes)."""
-        if k == self.num_envs:
-            return self
+        """The first ``k`` envs as views (:meth:`subset`): no copy, no recomputation."""
+        return self if k == self.num_envs else self.subset(slice(0, k))
+
+    def subset(self, envs) -> TrackBatch:
+        """The envs ``envs`` (a slice or an index array), with the derived arrays computed
+        so far taken along (a reset's new envs, the envs near a solid)."""
         names = [f.name for f in dataclasses.fields(self) if f.name != "laps"]
-        out = TrackBatch(**{name: getattr(self, name)[:k] for name in names}, laps=self.laps)
-        if "gate_table" in self.__dict__:  # env-major columns: the first k envs lead
-            out.__dict__["gate_table"] = self.gate_table[:, : k * self.num_gates]
+        out = TrackBatch(**{name: getattr(self, name)[envs] for name in names}, laps=self.laps)
+        done = self.__dict__
         for name in ("gate_rotation", "box_rotation", "gate_bound_m", "box_bound_m"):
-            if name in self.__dict__:
-                out.__dict__[name] = self.__dict__[name][:k]
-        if "gate_bars" in self.__dict__:
-            out.__dict__["gate_bars"] = tuple(a[:k] for a in self.gate_bars)
-        if "solid_boxes" in self.__dict__:
-            *per_env, is_frame = self.solid_boxes
-            out.__dict__["solid_boxes"] = (*(a[:k] for a in per_env), is_frame)
+            if name in done:
+                out.__dict__[name] = done[name][envs]
+        if "gate_bars" in done:
+            out.__dict__["gate_bars"] = tuple(a[envs] for a in done["gate_bars"])
+        if "solid_boxes" in done:
+            *per_env, is_frame = done["solid_boxes"]
+            out.__dict__["solid_boxes"] = (*(a[envs] for a in per_env), is_frame)
+        if "gate_table" in done:  # env-major columns
+            table = done["gate_table"].reshape(len(GATE_TABLE), self.num_envs, -1)[:, envs]
+            out.__dict__["gate_table"] = table.reshape(len(GATE_TABLE), -1)
         return out
 
     # ------------------------------------------------------------------ editing

@@ -26,7 +26,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from quadgym.geometry.batch import GT, TrackBatch
+from quadgym.geometry.batch import FRAME_ROWS, GT, TrackBatch
 from quadgym.geometry.distance import box_sdf, cylinder_sdf
 from quadgym.geometry.events import to_gate_frame
 
@@ -44,11 +44,20 @@ class Path(NamedTuple):
     half_length: np.ndarray  # (S N,)
     center: np.ndarray  # (N, 3) env ball centre
     bound: np.ndarray  # (N,) env ball radius >= |mid - center| + half_length, every segment
+    envs: np.ndarray | None = None  # the track's env of each path column (None: the same)
 
     @property
     def num_envs(self) -> int:
-        """N."""
+        """N, the path's columns."""
         return self.center.shape[0]
+
+    def rows(self, a: np.ndarray) -> np.ndarray:
+        """The rows ``(N, ...)`` of a track array ``a`` for the path's envs."""
+        return a if self.envs is None else a[self.envs]
+
+    def track_env(self, column: np.ndarray) -> np.ndarray:
+        """The track's env of path columns ``column``."""
+        return column if self.envs is None else self.envs[column]
 
     def segments(self, env: np.ndarray, obj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(seg, obj)`` of every segment of the (env, obj) pairs (sorted by env, then obj),
@@ -58,17 +67,26 @@ class Path(NamedTuple):
         return seg, np.tile(obj, steps)
 
 
-def make_path(stack: np.ndarray) -> Path:
-    """The segments of ``stack`` ``(S + 1, N, 3)`` and the envs' balls around them."""
+def env_balls(xyz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per env, a ball ``(center (N, 3), bound (N,))`` holding every segment of the
+    positions ``xyz`` ``(3, S + 1, N)``: around the mean of the midpoints, its radius the
+    largest ``|mid - center| + L / 2`` (grown past rounding)."""
+    d = [c[1:] - c[:-1] for c in xyz]
+    half_length = 0.5 * np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    mids = [0.5 * (c[:-1] + c[1:]) for c in xyz]
+    center = [m.mean(axis=0) for m in mids]
+    e = [m - c for m, c in zip(mids, center)]
+    extent = np.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) + half_length
+    return np.stack(center, axis=1), extent.max(axis=0) * (1 + SLACK) + SLACK
+
+
+def make_path(stack: np.ndarray, xyz: np.ndarray, center, bound, envs=None) -> Path:
+    """The segments of ``stack`` ``(S + 1, N, 3)`` (``xyz``: the same per component), the
+    envs' balls (:func:`env_balls`) and the track's envs they are (None: all, in order)."""
     p0, p1 = stack[:-1].reshape(-1, 3), stack[1:].reshape(-1, 3)
-    mid = 0.5 * (p0 + p1)
-    half_length = 0.5 * np.linalg.norm(p1 - p0, axis=1)  # 2 x: the length, exactly
-    mids = mid.reshape(stack.shape[0] - 1, -1, 3)
-    center = mids.mean(axis=0)
-    extent = np.linalg.norm(mids - center, axis=2) + half_length.reshape(mids.shape[:2])
-    xyz = np.ascontiguousarray(np.moveaxis(stack, -1, 0))
-    bound = extent.max(axis=0) * (1 + SLACK) + SLACK
-    return Path(xyz, p0, p1, mid, half_length, center, bound)
+    d = [c[1:] - c[:-1] for c in xyz]
+    half_length = 0.5 * np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])  # 2 x: the length
+    return Path(xyz, p0, p1, 0.5 * (p0 + p1), half_length.ravel(), center, bound, envs)
 
 
 class Pairs(NamedTuple):
@@ -98,17 +116,17 @@ def _distance(centers, points) -> np.ndarray:
     return np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
 
 
-def _near(centers, bound, path: Path, reach) -> tuple[np.ndarray, np.ndarray]:
-    """``(seg, obj)`` whose bounding sphere may be within ``reach`` of the segment (the
-    segment lies within half its length of its midpoint), tested for the objects near an
-    env's ball."""
+def _near(centers, bound, path: Path, reach) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(seg, obj, column)`` whose bounding sphere (``centers``, ``bound``: the path's
+    rows) may be within ``reach`` of the segment (the segment lies within half its length
+    of its midpoint), tested for the objects near an env's ball."""
     ball = _distance(centers, path.center[:, None]) - path.bound[:, None] - bound
     env, obj = np.nonzero(ball <= np.reshape(reach, (-1, 1)))
     seg, obj = path.segments(env, obj)
     e = seg % path.num_envs
     dist = _distance(centers[e, obj], path.mid[seg])
     keep = dist - path.half_length[seg] - bound[e, obj] <= _reach(reach, e)
-    return seg[keep], obj[keep]
+    return seg[keep], obj[keep], e[keep]
 
 
 def _rounded(qx, ox2, qy, qz):
@@ -178,12 +196,13 @@ def _bar_points(local0, local1, t):
 def bar_pairs(track: TrackBatch, path: Path, reach) -> Pairs:
     """Gates whose frame may be within reach of a segment, their 4 bars' end distances."""
     n, g = path.num_envs, track.num_gates
-    ball = _distance(track.gate_center_m, path.center[:, None]) - path.bound[:, None]
-    env, gate = np.nonzero(ball - track.gate_bound_m <= np.reshape(reach, (-1, 1)))
-    t = np.take(track.gate_table, env * g + gate, axis=1)
+    ball = _distance(path.rows(track.gate_center_m), path.center[:, None]) - path.bound[:, None]
+    env, gate = np.nonzero(ball - path.rows(track.gate_bound_m) <= np.reshape(reach, (-1, 1)))
+    column = path.track_env(env) * g + gate
+    t = np.take(track.gate_table[:FRAME_ROWS], column, axis=1)
     near = frame_lower_bound(to_gate_frame(t, path.center[env].T), t) - path.bound[env]
     keep = near <= _reach(reach, env) + SLACK
-    env, t = env[keep], t[:, keep]
+    env, t = env[keep], np.take(track.gate_table, column[keep], axis=1)
     local = to_gate_frame(t, path.xyz[:, :, env])  # (S + 1, A) per component
     l0, l1 = [c[:-1] for c in local], [c[1:] for c in local]
     half_length = path.half_length.reshape(-1, n)[:, env]
@@ -199,13 +218,11 @@ def bar_pairs(track: TrackBatch, path: Path, reach) -> Pairs:
 
 def box_pairs(track: TrackBatch, path: Path, reach) -> Pairs:
     """Obstacle boxes within reach, in the box's frame."""
-    seg, box = _near(track.box_center_m, track.box_bound_m, path, reach)
-    e = seg % path.num_envs
-    rot, center, half = (
-        track.box_rotation[e, box],
-        track.box_center_m[e, box],
-        track.box_half_m[e, box],
+    center, half, rot = (
+        path.rows(a) for a in (track.box_center_m, track.box_half_m, track.box_rotation)
     )
+    seg, box, e = _near(center, path.rows(track.box_bound_m), path, reach)
+    rot, center, half = rot[e, box], center[e, box], half[e, box]
     q0, q1 = (np.matmul((p[seg] - center)[:, None, :], rot)[:, 0] for p in (path.p0, path.p1))
     return Pairs(
         seg,
@@ -220,7 +237,9 @@ def box_pairs(track: TrackBatch, path: Path, reach) -> Pairs:
 def pole_pairs(track: TrackBatch, path: Path, reach) -> Pairs:
     """Poles within reach: their distance at the midpoint minus half the length, tested
     for the poles within reach of an env's ball."""
-    xy, rad, hgt = track.pole_xy_m, track.pole_radius_m, track.pole_height_m
+    xy, rad, hgt = (
+        path.rows(a) for a in (track.pole_xy_m, track.pole_radius_m, track.pole_height_m)
+    )
     ball = cylinder_sdf(path.center[:, None], xy, rad, hgt) - path.bound[:, None]
     seg, obj = path.segments(*np.nonzero(ball <= np.reshape(reach, (-1, 1))))
     e = seg % path.num_envs

@@ -27,9 +27,18 @@ from typing import NamedTuple
 import numpy as np
 
 from quadgym.geometry.batch import TrackBatch
-from quadgym.geometry.broadphase import Pairs, bar_pairs, box_pairs, make_path, pole_pairs
+from quadgym.geometry.broadphase import (
+    Pairs,
+    Path,
+    bar_pairs,
+    box_pairs,
+    env_balls,
+    make_path,
+    pole_pairs,
+)
 from quadgym.geometry.distance import min_along_segments
 from quadgym.geometry.events import as_substeps
+from quadgym.geometry.grid import ClearanceGrid
 
 KINDS = ("none", "gate_frame", "pole", "box", "ground")
 NONE, GATE_FRAME, POLE, BOX, GROUND = range(len(KINDS))  # broadphase uses the same codes
@@ -105,6 +114,14 @@ def _segment_minima(families, length, ground, radius_m: float, exact: bool):
     return best, best_kind
 
 
+def _near_envs(grid, center, bound, reach) -> np.ndarray | None:
+    """The envs whose ball may come within reach of a solid by ``grid``'s bound (None: all)."""
+    if grid is None:
+        return None
+    near = grid.lower_bound(center) - bound <= reach
+    return None if near.all() else np.flatnonzero(near)
+
+
 def contacts(
     track: TrackBatch,
     positions,
@@ -112,6 +129,7 @@ def contacts(
     radius_m: float = 0.0,
     max_clearance_m=0.5,
     exact_clearance: bool = True,
+    grid: ClearanceGrid | None = None,
 ) -> Contacts:
     """Sphere-of-``radius_m`` contacts along the substep segments (module docstring).
 
@@ -120,16 +138,27 @@ def contacts(
     (the clearance returned is clipped there; a negative bound counts as 0).
     ``exact_clearance=False`` keeps the contacts exact but takes the clearance at the
     segment ends (exact there, up to half a segment length too high between them): about
-    half the cost, for training.
+    half the cost, for training. ``grid`` (:func:`~quadgym.geometry.clearance_grid`, valid
+    for every env's track) skips the envs it proves far from every solid.
     """
     stack = as_substeps(positions, next_positions)
     steps, n = stack.shape[0] - 1, stack.shape[1]
-    path = make_path(stack)
     reach = radius_m + np.maximum(max_clearance_m, 0.0)
-    ground = -np.maximum(path.p0[:, 2], path.p1[:, 2])  # lowest altitude on the segment
-    families = [f(track, path, reach) for f in (bar_pairs, box_pairs, pole_pairs)]
-    length = 2.0 * path.half_length
-    best, best_kind = _segment_minima(families, length, ground, radius_m, exact_clearance)
+    ground = -np.maximum(stack[:-1, :, 2], stack[1:, :, 2])  # (S, N) lowest altitude
+    xyz = np.ascontiguousarray(np.moveaxis(stack, -1, 0))
+    center, bound = env_balls(xyz)
+    envs = _near_envs(grid, center, bound, reach)
+    best, best_kind = ground.ravel(), np.full(steps * n, GROUND)
+    if envs is None:
+        path = make_path(stack, xyz, center, bound)
+        best, best_kind = _check(track, path, reach, best, radius_m, exact_clearance)
+    elif envs.size:
+        sub = make_path(stack[:, envs], xyz[..., envs], center[envs], bound[envs], envs)
+        far = reach if np.ndim(reach) == 0 else reach[envs]
+        got = _check(track, sub, far, ground[:, envs].ravel(), radius_m, exact_clearance)
+        best, best_kind = best.copy(), best_kind
+        best.reshape(steps, n)[:, envs] = got[0].reshape(steps, -1)
+        best_kind.reshape(steps, n)[:, envs] = got[1].reshape(steps, -1)
     clearance = (best - radius_m).reshape(steps, n)
     touching = clearance <= 0.0
     hit_any = touching.any(axis=0)
@@ -140,3 +169,9 @@ def contacts(
         clearance_m=np.minimum(clearance.min(axis=0), max_clearance_m),
         substep=first_step,
     )
+
+
+def _check(track: TrackBatch, path: Path, reach, ground, radius_m: float, exact: bool):
+    """Per segment of ``path``: the smallest signed distance and its kind (ground included)."""
+    families = [f(track, path, reach) for f in (bar_pairs, box_pairs, pole_pairs)]
+    return _segment_minima(families, 2.0 * path.half_length, ground, radius_m, exact)

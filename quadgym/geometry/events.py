@@ -21,6 +21,8 @@ import numpy as np
 
 from quadgym.geometry.batch import GT, TrackBatch
 
+PLANE_ROWS = GT["cz"] + 1  # the table rows a gate's plane needs: R and the centre
+
 
 def as_substeps(previous, next_=None) -> np.ndarray:
     """``(S + 1, N, 3)`` positions from a stack, or from ``previous`` and ``next_`` ``(N, 3)``."""
@@ -46,23 +48,37 @@ class GatePasses(NamedTuple):
 def to_gate_frame(t: np.ndarray, xyz) -> list[np.ndarray]:
     """``R^T (p - c)``: points ``xyz`` ``(3, ..., A)`` (world) in the gate frame of the
     :attr:`TrackBatch.gate_table` columns ``t`` ``(rows, A)``, as 3 components."""
-    v = [xyz[j] - t[GT["cx"] + j] for j in range(3)]
-    # component i = sum over j of R[j, i] v_j, in that order (as a row vector times R)
-    return [t[i] * v[0] + t[3 + i] * v[1] + t[6 + i] * v[2] for i in range(3)]
+    return [gate_axis(t, xyz, i) for i in range(3)]
+
+
+def gate_axis(t: np.ndarray, xyz, i: int) -> np.ndarray:
+    """Component ``i`` of :func:`to_gate_frame`: ``sum_j R[j, i] (p_j - c_j)``, in that order
+    (as a row vector times R); ``i = 0`` is the signed distance to the gate plane."""
+    c, r = GT["cx"], 3 * i  # column i of R: rows 3 i .. 3 i + 2
+    return t[r] * (xyz[0] - t[c]) + t[r + 1] * (xyz[1] - t[c + 1]) + t[r + 2] * (xyz[2] - t[c + 2])
 
 
 def _first_pass(table, column, xyz, begin, radius_m: float) -> np.ndarray:
     """Per env ``(A,)``: the first segment from ``begin`` on that passes the gate in
-    ``column`` of :attr:`TrackBatch.gate_table`, or -1; ``xyz`` ``(3, S + 1, A)``."""
-    t = np.take(table, column, axis=1)  # (rows, A)
-    a = to_gate_frame(t, xyz)
-    x0, x1 = a[0][:-1], a[0][1:]
+    ``column`` of :attr:`TrackBatch.gate_table`, or -1; ``xyz`` ``(3, S + 1, A)``. Only
+    the envs that cross the gate's plane forward are placed in its opening."""
+    out = np.full(column.shape, -1, dtype=np.int64)
+    x = gate_axis(np.take(table[:PLANE_ROWS], column, axis=1), xyz, 0)  # (S + 1, A)
+    x0, x1 = x[:-1], x[1:]
     forward = (x0 < 0.0) & (x1 >= 0.0) & (np.arange(x0.shape[0])[:, None] >= begin)
+    crossing = np.flatnonzero(forward.any(axis=0))
+    if crossing.size == 0:
+        return out
+    t = np.take(table, column[crossing], axis=1)
+    forward, x0, x1 = forward[:, crossing], x0[:, crossing], x1[:, crossing]
+    points = xyz[..., crossing]
     s = np.where(forward, -x0 / np.where(forward, x1 - x0, 1.0), 0.0)
-    y, z = (c[:-1] + s * (c[1:] - c[:-1]) for c in a[1:])  # where it crosses the plane
+    y, z = (gate_axis(t, points, i) for i in (1, 2))
+    y, z = (c[:-1] + s * (c[1:] - c[:-1]) for c in (y, z))  # where it crosses the plane
     half_w, half_h = t[GT["half_width"]] - radius_m, t[GT["half_height"]] - radius_m
     passed = forward & (np.abs(y) <= half_w) & (np.abs(z) <= half_h)
-    return np.where(passed.any(axis=0), passed.argmax(axis=0), -1)
+    out[crossing] = np.where(passed.any(axis=0), passed.argmax(axis=0), -1)
+    return out
 
 
 def gate_passes(

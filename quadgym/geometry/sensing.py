@@ -2,7 +2,9 @@
 
 All batched over N envs; ``rotation_body`` ``(N, 3, 3)`` is the body-to-world rotation R of
 docs/model.md (``p_world = R p_body``), so a world vector v reads ``R^T v`` in the body
-frame.
+frame. :func:`next_gates_body` and :func:`nearest_obstacles_body` also take R as its 9
+row-major entries ``(N,)`` each (:func:`quadgym.tasks.core.rotation_rows`, what a task step
+has at hand).
 
 * :func:`range_sensor`: K rays from the body origin along fixed body-frame directions;
   distance to the first solid (gate bars, poles, boxes, the ground) clipped to
@@ -142,9 +144,18 @@ def range_sensor(
     return np.minimum(t, max_range_m)
 
 
+def _entries(rotation_body) -> list[list[np.ndarray]]:
+    """``R[j][i]`` ``(N, 1)`` from ``(N, 3, 3)`` or the 9 row-major entries ``(N,)`` each."""
+    if isinstance(rotation_body, (tuple, list)):
+        return [
+            [np.asarray(rotation_body[3 * j + i])[..., None] for i in range(3)] for j in range(3)
+        ]
+    return [[rotation_body[:, j, i, None] for i in range(3)] for j in range(3)]
+
+
 def _body_components(rotation_body, v) -> np.ndarray:
     """``R^T v`` ``(N, K, 3)`` of world vectors given as 3 components ``(N, K)``."""
-    r = [[rotation_body[:, j, i, None] for i in range(3)] for j in range(3)]  # R[j, i]
+    r = _entries(rotation_body)  # R[j][i]
     return np.stack([r[0][i] * v[0] + r[1][i] * v[1] + r[2][i] * v[2] for i in range(3)], -1)
 
 
@@ -158,10 +169,11 @@ def next_gates_body(
     """
     n, g = track.num_envs, track.num_gates
     idx = (np.asarray(next_gate, dtype=np.int64).reshape(n, 1) + np.arange(count)) % g
-    t = np.take(track.gate_table, np.arange(n)[:, None] * g + idx, axis=1)  # (rows, N, count)
+    column = np.arange(n)[:, None] * g + idx
     p = np.asarray(position_m, dtype=np.float64)
-    center = [t[GT["cx"] + j] - p[:, j, None] for j in range(3)]
-    normal = [t[GT[f"r{j}0"]] for j in range(3)]  # the gate frame's x axis, world
+    c = np.take(track.gate_table[GT["cx"] : GT["cz"] + 1], column, axis=1)  # (3, N, count)
+    center = [c[j] - p[:, j, None] for j in range(3)]
+    normal = np.take(track.gate_table[GT["r00"] : GT["r20"] + 1], column, axis=1)  # x axis
     return _body_components(rotation_body, center), _body_components(rotation_body, normal)
 
 
@@ -172,13 +184,14 @@ def _closest_points(track: TrackBatch, p) -> list[np.ndarray]:
     rx, ry = p[:, 0, None] - xy[..., 0], p[:, 1, None] - xy[..., 1]
     rho = np.sqrt(rx * rx + ry * ry)
     scale = np.minimum(1.0, rad / np.maximum(rho, _TINY))
-    pole = [xy[..., 0] + rx * scale, xy[..., 1] + ry * scale, np.clip(p[:, 2, None], -hgt, 0.0)]
+    z = np.minimum(np.maximum(p[:, 2, None], -hgt), 0.0)  # np.clip, without its overhead
+    pole = [xy[..., 0] + rx * scale, xy[..., 1] + ry * scale, z]
     rot, half, c = track.box_rotation, track.box_half_m, track.box_center_m
     d = [p[:, j, None] - c[..., j] for j in range(3)]
     local = [
         rot[..., 0, i] * d[0] + rot[..., 1, i] * d[1] + rot[..., 2, i] * d[2] for i in range(3)
     ]
-    q = [np.clip(local[i], -half[..., i], half[..., i]) for i in range(3)]
+    q = [np.minimum(np.maximum(local[i], -half[..., i]), half[..., i]) for i in range(3)]
     box = [
         c[..., i] + (rot[..., i, 0] * q[0] + rot[..., i, 1] * q[1] + rot[..., i, 2] * q[2])
         for i in range(3)
@@ -196,16 +209,21 @@ def nearest_obstacles_body(
     ``max_range_m`` (never NaN). Inside an obstacle the vector is zero and the distance 0.
     """
     p = np.asarray(position_m, dtype=np.float64)
-    n, rows = p.shape[0], np.arange(p.shape[0])[:, None]
+    n = p.shape[0]
     vec = [a - p[:, i, None] for i, a in enumerate(_closest_points(track, p))]
     dist = np.sqrt(vec[0] * vec[0] + vec[1] * vec[1] + vec[2] * vec[2])
-    left, picks = dist.copy(), []
-    for _ in range(min(count, dist.shape[1])):  # a stable partial sort: argmin, count times
-        picks.append(left.argmin(axis=1))
-        left[rows[:, 0], picks[-1]] = np.inf
-    order = np.stack(picks, axis=1) if picks else np.zeros((n, 0), dtype=np.int64)
-    pad = count - order.shape[1]  # slots beyond the track's obstacles
-    dist = np.concatenate([dist[rows, order], np.full((n, pad), np.inf)], axis=1)
+    m = dist.shape[1]
+    picks = min(count, m)
+    flat = np.empty((n, picks), dtype=np.int64)  # row-major index into (N, P + B)
+    left, rows = dist.copy(), np.arange(n) * m
+    for j in range(picks):  # a stable partial sort: the nearest left, ``picks`` times
+        flat[:, j] = rows + left.argmin(axis=1)
+        if j + 1 < picks:
+            left.ravel()[flat[:, j]] = np.inf
+    dist, vec = np.take(dist, flat), [np.take(c, flat) for c in vec]
+    if picks < count:  # slots beyond the track's obstacles
+        dist = np.concatenate([dist, np.full((n, count - picks), np.inf)], axis=1)
+        vec = [np.concatenate([c, np.zeros((n, count - picks))], axis=1) for c in vec]
     far = dist > max_range_m
-    vec = [np.where(far, 0.0, np.concatenate([c[rows, order], np.zeros((n, pad))], 1)) for c in vec]
+    vec = [np.where(far, 0.0, c) for c in vec]
     return _body_components(rotation_body, vec), np.where(far, max_range_m, dist)

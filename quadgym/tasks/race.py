@@ -73,6 +73,7 @@ from quadgym.tasks.race_tracks import (
     BOX_ROWS,
     GATE_ROWS,
     POLE_ROWS,
+    TRACK_FIELDS,
     RaceTracks,
     pack_tracks,
     take,
@@ -178,6 +179,19 @@ class RaceTask(Task):
         x[S.PSI] += start[3]
         return start[None, :3].copy(), x
 
+    def reset_envs(self, state: TaskState, idx: np.ndarray, fresh: TaskState) -> TaskState:
+        """As every task's, but at levels 0-1 the track fields (the one nominal track in
+        every column) are kept as they are instead of copied with the new columns."""
+        if self.world.per_env:
+            return super().reset_envs(state, idx, fresh)
+        kept = {k: state.task_fields[k] for k in TRACK_FIELDS}
+
+        def without_tracks(s: TaskState) -> TaskState:
+            return s._replace(task_fields={k: v for k, v in s.task_fields.items() if k not in kept})
+
+        out = super().reset_envs(without_tracks(state), idx, without_tracks(fresh))
+        return out._replace(task_fields=kept | out.task_fields)
+
     def tracks(self, fields: dict) -> TrackBatch:
         """The envs' TrackBatch (:meth:`~quadgym.tasks.race_tracks.RaceTracks.batch`)."""
         return self.world.batch(fields)
@@ -201,7 +215,8 @@ class RaceTask(Task):
             path[i + 1] = x[S.POSITION].T
         f = s.task_fields
         clock = (s.steps, self.dt, self.dt / self.substeps)
-        events = step_events(self.tracks(f), f, path, self.race, self.total_gates, clock)
+        batch, grid = self.tracks(f), self.world.grid
+        events = step_events(batch, f, path, self.race, self.total_gates, clock, grid)
         return x, nonfinite, integral, queue, events
 
     def _advance(self, s: TaskState, a, rng):
@@ -240,7 +255,7 @@ class RaceTask(Task):
         """The ``gates``, ``obstacles`` and ``rays`` rows (module docstring)."""
         x, rc = s.x, self.race
         batch = self.tracks(s.task_fields)
-        pos, rot = x[S.POSITION].T, _matrices(rot)
+        pos, rot = x[S.POSITION].T, list(rot)
         gate = s.task_fields["race"][COUNTER].astype(np.int64)
         centre, normal = next_gates_body(batch, gate, pos, rot, rc.next_gates)
         own = {"gates": np.concatenate([centre, normal], axis=-1).reshape(s.num_envs, -1).T}
@@ -249,7 +264,8 @@ class RaceTask(Task):
             rows = np.concatenate([vec, dist[..., None]], axis=-1)
             own["obstacles"] = rows.reshape(s.num_envs, -1).T
         if self.rays is not None:
-            own["rays"] = range_sensor(batch, pos, rot, self.rays, rc.range_max_m).T
+            matrices = _matrices(rot)
+            own["rays"] = range_sensor(batch, pos, matrices, self.rays, rc.range_max_m).T
         return vel, {"own": own}
 
     def success(self, state, code, terminated):
@@ -267,8 +283,10 @@ class RaceTask(Task):
         """The end-of-episode info plus ``collision_kind`` (a name of geometry.KINDS)."""
         out = super().info(state, code, done)
         done = out["_reason"]
-        kind = np.asarray(KINDS, dtype=object)[state.task_fields["race"][KIND].astype(np.int64)]
-        out["collision_kind"] = np.where(done, kind, "")
+        kind = np.full(done.shape, "", dtype=object)
+        codes = state.task_fields["race"][KIND, done].astype(np.int64)
+        kind[done] = np.asarray(KINDS, dtype=object)[codes]
+        out["collision_kind"] = kind
         out["_collision_kind"] = done.copy()
         return out
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from quadgym.geometry import KINDS, TrackBatch, contacts, gate_passes
+from quadgym.geometry import KINDS, ClearanceGrid, TrackBatch, contacts, gate_passes
 from quadgym.tasks.race_config import RaceConfig
 
 COUNTER, KIND, CLEARANCE, SPEED = range(4)  # rows of the "race" field
@@ -25,10 +25,17 @@ def initial_stats(n: int, max_clearance_m: float) -> np.ndarray:
 
 
 def step_events(
-    batch: TrackBatch, fields: dict, path: np.ndarray, rc: RaceConfig, total_gates: int, clock
+    batch: TrackBatch,
+    fields: dict,
+    path: np.ndarray,
+    rc: RaceConfig,
+    total_gates: int,
+    clock,
+    grid: ClearanceGrid | None = None,
 ) -> dict:
     """The ``race`` and ``lap_end_s`` fields after a control step's substep ``path``
-    ``(S + 1, N, 3)``; ``clock`` = (steps so far ``(N,)``, control step s, substep s).
+    ``(S + 1, N, 3)``; ``clock`` = (steps so far ``(N,)``, control step s, substep s);
+    ``grid`` a :class:`~quadgym.geometry.ClearanceGrid` valid for every env's track.
 
     Contacts look only as far as each env's clearance so far (its running minimum can only
     fall below that), so the fields equal those of a fixed ``max_clearance_m``.
@@ -42,6 +49,7 @@ def step_events(
         radius_m=rc.vehicle_radius_m,
         max_clearance_m=stats[CLEARANCE],
         exact_clearance=rc.exact_clearance,
+        grid=grid,
     )
     after = np.minimum(passes.next_gate, total_gates)
     stats[COUNTER] = after

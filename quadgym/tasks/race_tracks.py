@@ -16,7 +16,13 @@ import dataclasses
 
 import numpy as np
 
-from quadgym.geometry import TrackBatch, perturb, random_track
+from quadgym.geometry import (
+    TrackBatch,
+    clearance_grid,
+    perturb,
+    perturbation_slack,
+    random_track,
+)
 from quadgym.tasks.race_config import RaceConfig
 
 GATE_ROWS, POLE_ROWS, BOX_ROWS = 9, 4, 7  # packed floats per gate, pole, box
@@ -99,6 +105,13 @@ class RaceTracks:
         self.pool = TrackBatch.stack(tracks)
         self.pool_starts = np.array([[*t.start.position_m, t.start.yaw_rad] for t in tracks])
         self.per_env = perturbs or rc.level == 3  # envs fly tracks of their own
+        self.grid = None  # level 3: the envs' tracks have no common grid
+        if rc.level < 3:  # the nominal track's, loosened by how far level 2 moves a solid
+            pc = rc.perturbation
+            slack = perturbation_slack(
+                self.pool, pc.gate_position_m, pc.gate_yaw_rad, pc.obstacle_position_m
+            )
+            self.grid = clearance_grid(self.track).with_slack(slack if perturbs else 0.0)
         self._nominal = pack_tracks(self.pool)  # one column: the track of levels 0-1
         self._memo: tuple = ()
         self._shared: TrackBatch | None = None

@@ -1,0 +1,105 @@
+"""A lower bound on the distance to a track's solids anywhere, from a grid: the broad phase
+that lets most envs skip the per-solid checks of a step (docs/racing.md "Events").
+
+:class:`ClearanceGrid` holds, at the nodes of a regular grid around a track, the smallest
+signed distance to its solids (gate bars, poles, boxes; the ground is checked apart). A
+signed distance is 1-Lipschitz and so is a minimum of them, so at any point ``q``
+``d(q) >= d(node) - |q - node|`` for any node; :meth:`ClearanceGrid.lower_bound` takes the
+nearest node (clamped to the grid outside it). ``slack_m`` lowers the bound by how far the
+solids of the envs' tracks may lie from those the grid was built on (a level-2 perturbation:
+:func:`perturbation_slack`), so one grid serves every env.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from functools import lru_cache
+
+import numpy as np
+
+from quadgym.geometry.batch import TrackBatch
+from quadgym.geometry.distance import box_sdf, cylinder_sdf
+from quadgym.geometry.track import Track
+
+SPACING_M = 0.4  # the bound is loose by at most half a cell diagonal, 0.35 m
+MARGIN_M = 3.0  # around the solids; farther out the bound falls with the distance to the grid
+CHUNK = 4096  # nodes per evaluation (memory: CHUNK x solids)
+ROUNDING_M = 1e-9  # the bound is lowered by this over the rounding of |q - node|
+
+
+@dataclass(frozen=True, eq=False)
+class ClearanceGrid:
+    """Signed distance to the nearest solid at the nodes of a grid (module docstring)."""
+
+    origin_m: np.ndarray  # (3,) NED position of node (0, 0, 0)
+    spacing_m: float
+    shape: tuple[int, int, int]
+    distance_m: np.ndarray  # (nx ny nz,) node (i, j, k) at (i ny + j) nz + k
+    slack_m: float = 0.0
+
+    def lower_bound(self, points_m: np.ndarray) -> np.ndarray:
+        """``(N,)`` lower bound on the smallest signed distance of points ``(N, 3)`` to the
+        solids (of every track within ``slack_m`` of the grid's)."""
+        flat = np.zeros(points_m.shape[0], dtype=np.int64)
+        dist2 = np.zeros(points_m.shape[0])
+        for axis, size in enumerate(self.shape):
+            u = (points_m[:, axis] - self.origin_m[axis]) / self.spacing_m
+            i = np.minimum(np.maximum(np.rint(u), 0.0), size - 1.0)
+            d = (u - i) * self.spacing_m
+            dist2 += d * d
+            flat = flat * size + i.astype(np.int64)
+        return self.distance_m[flat] - np.sqrt(dist2) - (self.slack_m + ROUNDING_M)
+
+    def with_slack(self, slack_m: float) -> ClearanceGrid:
+        """The grid for tracks whose solids lie within ``slack_m`` of this one's."""
+        return replace(self, slack_m=slack_m)
+
+
+def _solid_distance(batch: TrackBatch, nodes: np.ndarray) -> np.ndarray:
+    """Smallest signed distance ``(K,)`` of points ``(K, 3)`` to env 0's solids."""
+    centers, rots, halves, _ = batch.solid_boxes
+    local = np.einsum("mji,kmj->kmi", rots[0], nodes[:, None] - centers[0])
+    d = box_sdf(local, halves[0]).min(axis=1, initial=np.inf)
+    if batch.pole_xy_m.shape[1]:
+        poles = cylinder_sdf(
+            nodes[:, None], batch.pole_xy_m[0], batch.pole_radius_m[0], batch.pole_height_m[0]
+        )
+        d = np.minimum(d, poles.min(axis=1))
+    return d
+
+
+@lru_cache(maxsize=16)
+def clearance_grid(track: Track, spacing_m: float = SPACING_M) -> ClearanceGrid:
+    """The grid of ``track`` (cached per track): nodes every ``spacing_m`` over the box
+    holding its solids, ``MARGIN_M`` beyond it (and down to the ground)."""
+    batch = TrackBatch.from_track(track)
+    centers, _, halves, _ = batch.solid_boxes
+    reach = np.linalg.norm(halves[0], axis=-1)[:, None]  # a box lies within this of its centre
+    lows = [centers[0] - reach]
+    highs = [centers[0] + reach]
+    if batch.pole_xy_m.shape[1]:
+        xy, r, h = batch.pole_xy_m[0], batch.pole_radius_m[0][:, None], batch.pole_height_m[0]
+        lows.append(np.column_stack([xy - r, -h]))
+        highs.append(np.column_stack([xy + r, np.zeros_like(h)]))
+    low = np.min(np.concatenate(lows), axis=0) - MARGIN_M
+    high = np.minimum(np.max(np.concatenate(highs), axis=0) + MARGIN_M, [np.inf, np.inf, 0.0])
+    shape = tuple(int(math.ceil((hi - lo) / spacing_m)) + 1 for lo, hi in zip(low, high))
+    axes = [low[a] + spacing_m * np.arange(shape[a]) for a in range(3)]
+    nodes = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    values = np.concatenate(
+        [_solid_distance(batch, nodes[i : i + CHUNK]) for i in range(0, len(nodes), CHUNK)]
+    )
+    return ClearanceGrid(low, spacing_m, shape, values)
+
+
+def perturbation_slack(
+    batch: TrackBatch, gate_position_m, gate_yaw_rad: float, obstacle_m
+) -> float:
+    """How far a level-2 perturbation (:func:`~quadgym.geometry.perturb`) can move a solid's
+    point: a gate's centre by ``|gate_position_m|``, plus its yaw turning a frame point at
+    most ``gate_bound_m`` from the centre by that times the angle; an obstacle by
+    ``|obstacle_m|``."""
+    bound = float(np.max(batch.gate_bound_m, initial=0.0))
+    gate = float(np.linalg.norm(gate_position_m)) + abs(gate_yaw_rad) * bound
+    return max(gate, float(np.linalg.norm(obstacle_m)))
