@@ -260,3 +260,130 @@ def test_contacts_equal_a_brute_force_sampling_of_every_solid():
     fast = contacts(b, p0, p1, radius_m=RADIUS, max_clearance_m=5.0, exact_clearance=False)
     assert np.array_equal(fast.kind != 0, hit.kind != 0)
     assert np.all(fast.clearance_m >= hit.clearance_m - 1e-9)
+
+
+def brute_distance(b: TrackBatch, pts: np.ndarray) -> np.ndarray:
+    """Smallest signed distance ``(N, K)`` of points ``(N, K, 3)`` to each env's solids
+    (every bar, box and pole; no ground), solid by solid."""
+    from quadgym.geometry.distance import box_sdf, cylinder_sdf
+
+    centers, rots, halves, _ = b.solid_boxes
+    local = np.einsum("nmji,nkmj->nkmi", rots, pts[:, :, None] - centers[:, None])
+    d_box = box_sdf(local, halves[:, None]).min(-1)
+    d_pole = cylinder_sdf(
+        pts[:, :, None], b.pole_xy_m[:, None], b.pole_radius_m[:, None], b.pole_height_m[:, None]
+    )
+    return np.minimum(d_box, d_pole.min(-1, initial=np.inf))
+
+
+@pytest.mark.parametrize("name", ["loop4", "technical"])
+def test_the_clearance_grid_bounds_the_distance_from_below(name):
+    from quadgym.geometry import clearance_grid, perturbation_slack
+
+    track = load_track(name)
+    grid = clearance_grid(track)
+    rng = np.random.default_rng(1)
+    g = np.array([gate.center_m for gate in track.gates])
+    # around the gates, inside solids, and far outside the grid
+    pts = np.concatenate(
+        [
+            g[rng.integers(0, len(g), 3000)] + rng.normal(0, 1.0, (3000, 3)),
+            rng.normal(0, 30, (200, 3)),
+        ]
+    )
+    exact = brute_distance(TrackBatch.from_track(track), pts[None])[0]
+    lower = grid.lower_bound(pts)
+    assert np.all(lower <= exact)
+    # above the ground near the solids, where the broad phase needs it: within a cell diagonal
+    near = (exact < 1.5) & (pts[:, 2] <= 0.0)
+    assert near.sum() > 300 and np.all(exact[near] - lower[near] <= 0.2 * np.sqrt(3) + 1e-6)
+    # level 2: every perturbed track keeps the grid's bound, loosened by the slack
+    cfg = PerturbConfig()
+    moved = perturb(TrackBatch.from_track(track, 8), np.random.default_rng(4), cfg)
+    slack = perturbation_slack(
+        moved, cfg.gate_position_m, cfg.gate_yaw_rad, cfg.obstacle_position_m
+    )
+    loose = grid.with_slack(slack).lower_bound(pts)
+    assert np.all(loose[None] <= brute_distance(moved, np.broadcast_to(pts, (8, *pts.shape))))
+
+
+def random_flights(track: Track, n: int, steps: int, rng, duration_s=0.02, spread_m=1.0):
+    """``(steps + 1, n, 3)`` substep positions of n drones on ballistic arcs at 0-30 m/s
+    towards a gate of ``track`` (some through it, some into a solid), and that gate."""
+    b = TrackBatch.from_track(track, n)
+    g = b.gate_center_m
+    i, rows = rng.integers(0, g.shape[1], n), np.arange(n)
+    normal = b.gate_rotation[rows, i][..., :, 0]
+    start = g[rows, i] - normal * rng.uniform(0.0, 3.0, (n, 1))
+    start += rng.normal(0, spread_m, (n, 3))
+    start[:, 2] = np.minimum(start[:, 2], -0.05)
+    velocity = normal * rng.uniform(0, 30, (n, 1)) + rng.normal(0, 3, (n, 3))
+    t = np.linspace(0.0, duration_s, steps + 1)[:, None, None]
+    return start + velocity * t + 0.5 * np.array([0, 0, 9.81]) * t**2, i
+
+
+def test_grid_culled_contacts_equal_the_full_check_and_a_brute_force_sampling():
+    from quadgym.geometry import clearance_grid
+
+    track = load_track("technical")
+    n, rng = 2000, np.random.default_rng(8)
+    b, grid = TrackBatch.from_track(track, n), clearance_grid(track)
+    path, _ = random_flights(track, n, 2, rng)
+    bound = rng.uniform(-0.1, 1.0, n)  # per-env clearance bounds (a running minimum)
+    results = {}
+    for exact in (True, False):
+        full = contacts(b, path, radius_m=0.4, max_clearance_m=bound, exact_clearance=exact)
+        culled = contacts(
+            b, path, radius_m=0.4, max_clearance_m=bound, exact_clearance=exact, grid=grid
+        )
+        for got, want in zip(culled, full):
+            np.testing.assert_array_equal(got, want)
+        results[exact] = full
+    # the swept sphere against every solid at 200 points per segment (and the ground)
+    s = np.linspace(0, 1, 201)[:, None, None]
+    fine = np.concatenate([path[k] + s * (path[k + 1] - path[k]) for k in range(2)], axis=0)
+    fine = fine.transpose(1, 0, 2)  # (N, samples, 3)
+    brute = np.minimum(brute_distance(b, fine), -fine[..., 2]).min(axis=1) - 0.4
+    sample = np.linalg.norm(path[1:] - path[:-1], axis=2).max(axis=0) / 200  # m between samples
+    exact = results[True]
+    want = np.minimum(brute, bound)  # the clearance is clipped at the bound
+    assert np.all(exact.clearance_m <= want + 1e-9)
+    assert np.all(exact.clearance_m >= want - sample / 2 - 1e-9)
+    touch = exact.kind != 0
+    assert touch.sum() > 50 and (~touch).sum() > 50  # both met
+    assert np.all(touch[brute <= 0]) and not np.any(touch[brute > sample / 2])
+    assert np.array_equal(results[False].kind != 0, touch)  # the same decisions either way
+
+
+def passes_reference(b: TrackBatch, counter, path, radius_m):
+    """The gate rule of quadgym.geometry.events written out env by env, substep by substep."""
+    n, g = b.num_envs, b.num_gates
+    count, counter, first = np.zeros(n, int), np.array(counter), np.full(n, -1)
+    for e in range(n):
+        for k in range(path.shape[0] - 1):
+            gate = counter[e] % g
+            rot, c = b.gate_rotation[e, gate], b.gate_center_m[e, gate]
+            a, z = rot.T @ (path[k, e] - c), rot.T @ (path[k + 1, e] - c)
+            if a[0] < 0 <= z[0]:
+                hit = a + (-a[0] / (z[0] - a[0])) * (z - a)
+                half = b.gate_half_opening_m[e, gate] - radius_m
+                if abs(hit[1]) <= half[0] and abs(hit[2]) <= half[1]:
+                    counter[e] += 1
+                    count[e] += 1
+                    first[e] = k if first[e] < 0 else first[e]
+    return count, counter, first
+
+
+def test_gate_passes_equal_a_substep_by_substep_reference():
+    track = load_track("technical")
+    rng = np.random.default_rng(9)
+    path, gate = random_flights(track, 600, 4, rng, duration_s=0.2, spread_m=0.3)
+    b = TrackBatch.from_track(track, 600)
+    counter = gate + 6 * rng.integers(0, 2, 600)  # heading for the next gate, lap 1 or 2
+    counter[:100] -= 1  # and some for the gate before it (a skip: no pass)
+    got = gate_passes(b, counter, path, radius_m=0.4)
+    want = passes_reference(b, counter, path, 0.4)
+    for a, w in zip(got, want):
+        np.testing.assert_array_equal(a, w)
+    assert got.count.sum() > 30  # passes met, some of them on a later substep
+    assert (got.substep > 0).sum() > 5

@@ -231,3 +231,84 @@ def test_race_baselines_refuse_other_tasks_and_level3():
         agent.check(QuadVectorEnv(1, task="hover"))
     with pytest.raises(ValueError, match=r"race\.level 3"):
         agent.check(QuadVectorEnv(1, task="race", race={"level": 3, "random_pool": 2}))
+
+
+# ----------------------------------------------------------------- the fast paths, checked
+FAR = np.array([12.0, -6.0, -3.0])  # technical: more than 5 m from every solid
+POLE0, POLE_R, VEHICLE_R = np.array([3.99, 1.61, -1.5]), 0.15, 0.4
+
+
+def edge_flights(n=32):
+    """Start ``(n, 3)`` and world velocity ``(n, 3)`` on technical at 25 m/s (0.5 m per
+    control step): env 0 through gate 0, its plane crossed mid-step; env 1 past pole 0 with
+    its axis 2 cm inside the vehicle sphere at the closest approach (mid-step), env 2 2 cm
+    outside; the rest hover far from every solid (the broad phase skips them)."""
+    start, vel = np.tile(FAR, (n, 1)), np.zeros((n, 3))
+    start[0], vel[0] = [0.76, 0.1, -1.5], [25.0, 0.0, 0.0]  # gate 0 at x = 1 m
+    for env, miss in ((1, -0.02), (2, 0.02)):
+        start[env] = POLE0 + np.array([-0.25, -(POLE_R + VEHICLE_R + miss), 0.0])
+        vel[env] = [25.0, 0.0, 0.0]
+    return start, vel
+
+
+def place(env, start, vel):
+    """Every env at ``start`` moving at ``vel`` (level, yaw 0: body = world), rotors at hover."""
+    env.reset(seed=0)
+    s = env.task_state
+    x = s.x.copy()
+    x[S.POSITION], x[S.EULER], x[S.BODY_VELOCITY], x[S.BODY_RATES] = start.T, 0.0, vel.T, 0.0
+    x[S.ROTORS] = env.params.omega_hover_rad_s
+    env.task_state = s._replace(x=x)
+    return x
+
+
+def fine_path(env, x, steps=1, per_step=400):
+    """Positions ``(steps per_step + 1, N, 3)`` of the same flight at 50 us RK4 steps."""
+    from quadgym.dynamics import QuadrotorDynamics
+
+    dyn = QuadrotorDynamics(env.task_core.plant, env.task_core.dt / per_step, 1, "rk4")
+    cmd = np.full((4, x.shape[1]), env.params.omega_hover_cmd_rad_s)
+    out = [x[S.POSITION].T]
+    for _ in range(steps * per_step):
+        x = dyn.step_soa(x, cmd)
+        out.append(x[S.POSITION].T)
+    return np.array(out)
+
+
+def brute_events(path):
+    """From a fine path: did it cross gate 0 (x = 1 m) inside its opening shrunk by the
+    vehicle radius, and the smallest distance from pole 0's surface to the sphere."""
+    before, after = path[:-1], path[1:]
+    cross = (before[..., 0] < 1.0) & (after[..., 0] >= 1.0)
+    inside = (np.abs(after[..., 1]) <= 0.75 - VEHICLE_R) & (np.abs(after[..., 2] + 1.5) <= 0.35)
+    passed = (cross & inside).any(axis=0)
+    axis = np.hypot(path[..., 0] - POLE0[0], path[..., 1] - POLE0[1]).min(axis=0)
+    return passed, axis - POLE_R - VEHICLE_R
+
+
+@pytest.mark.parametrize("substeps", [1, 2])
+def test_a_fast_gate_pass_and_a_pole_graze_are_caught_as_at_fine_time_steps(substeps):
+    """The race env at its own substeps (the broad phase culling most envs) against the
+    same flights at 50 us steps checked sample by sample: the pass mid-step counts, the
+    graze 2 cm inside the sphere is a pole contact, 2 cm outside is none; and the fields
+    equal those of the checks without the culling grid."""
+    start, vel = edge_flights()
+    env = QuadVectorEnv(32, task="race", race={"track": "technical"}, physics_substeps=substeps)
+    x = place(env, start, vel)
+    passed, margin = brute_events(fine_path(env, x))
+    assert passed[0] and not passed[1:].any()
+    assert margin[1] < -0.015 and margin[2] > 0.015 and (margin[3:] > 5.0).all()
+    cmd = np.full((32, 4), env.params.omega_hover_cmd_rad_s)
+    _, _, term, _, info = env.step(env.rotor_command_to_action(cmd))
+    stats = env.task_state.task_fields["race"]
+    assert stats[0, 0] == 1 and stats[1, 0] == 0  # the pass, no contact
+    assert term[1] and info["collision_kind"][1] == "pole"
+    assert stats[1, 2] == 0 and not term[2] and stats[0, 3:].sum() == 0
+    assert stats[2, 2] == pytest.approx(margin[2], abs=2e-3)  # the clearance of the graze
+    plain = QuadVectorEnv(32, task="race", race={"track": "technical"}, physics_substeps=substeps)
+    plain.task_core.world.grid = None  # every env through the per-solid checks
+    place(plain, start, vel)
+    plain.step(env.rotor_command_to_action(cmd))
+    np.testing.assert_array_equal(plain.task_state.task_fields["race"], stats)
+    env.close()
+    plain.close()

@@ -193,15 +193,20 @@ def _bar_points(local0, local1, t):
     return points
 
 
-def bar_pairs(track: TrackBatch, path: Path, reach) -> Pairs:
-    """Gates whose frame may be within reach of a segment, their 4 bars' end distances."""
+def bar_pairs(track: TrackBatch, path: Path, reach) -> Pairs | None:
+    """Gates whose frame may be within reach of a segment, their 4 bars' end distances
+    (None: no gate within reach)."""
     n, g = path.num_envs, track.num_gates
     ball = _distance(path.rows(track.gate_center_m), path.center[:, None]) - path.bound[:, None]
     env, gate = np.nonzero(ball - path.rows(track.gate_bound_m) <= np.reshape(reach, (-1, 1)))
+    if env.size == 0:
+        return None
     column = path.track_env(env) * g + gate
     t = np.take(track.gate_table[:FRAME_ROWS], column, axis=1)
     near = frame_lower_bound(to_gate_frame(t, path.center[env].T), t) - path.bound[env]
     keep = near <= _reach(reach, env) + SLACK
+    if not keep.any():
+        return None
     env, t = env[keep], np.take(track.gate_table, column[keep], axis=1)
     local = to_gate_frame(t, path.xyz[:, :, env])  # (S + 1, A) per component
     l0, l1 = [c[:-1] for c in local], [c[1:] for c in local]
@@ -209,6 +214,8 @@ def bar_pairs(track: TrackBatch, path: Path, reach) -> Pairs:
     mid = [0.5 * (a + b) for a, b in zip(l0, l1)]
     near = frame_lower_bound(mid, t) - half_length <= _reach(reach, env) + SLACK
     k, a = np.nonzero(near)  # segment k of pair a: sorted by segment, then gate
+    if k.size == 0:
+        return None
     t = t[:, a]
     l0, l1 = [c[k, a] for c in l0], [c[k, a] for c in l1]
     seg = k * n + env[a]
@@ -216,12 +223,16 @@ def bar_pairs(track: TrackBatch, path: Path, reach) -> Pairs:
     return Pairs(seg, GATE_FRAME, d0, d1, _bar_points(l0, l1, t), box_sdf)
 
 
-def box_pairs(track: TrackBatch, path: Path, reach) -> Pairs:
-    """Obstacle boxes within reach, in the box's frame."""
+def box_pairs(track: TrackBatch, path: Path, reach) -> Pairs | None:
+    """Obstacle boxes within reach, in the box's frame (None: none)."""
+    if track.box_center_m.shape[1] == 0:
+        return None
     center, half, rot = (
         path.rows(a) for a in (track.box_center_m, track.box_half_m, track.box_rotation)
     )
     seg, box, e = _near(center, path.rows(track.box_bound_m), path, reach)
+    if seg.size == 0:
+        return None
     rot, center, half = rot[e, box], center[e, box], half[e, box]
     q0, q1 = (np.matmul((p[seg] - center)[:, None, :], rot)[:, 0] for p in (path.p0, path.p1))
     return Pairs(
@@ -234,17 +245,24 @@ def box_pairs(track: TrackBatch, path: Path, reach) -> Pairs:
     )
 
 
-def pole_pairs(track: TrackBatch, path: Path, reach) -> Pairs:
+def pole_pairs(track: TrackBatch, path: Path, reach) -> Pairs | None:
     """Poles within reach: their distance at the midpoint minus half the length, tested
-    for the poles within reach of an env's ball."""
+    for the poles within reach of an env's ball (None: none)."""
+    if track.pole_xy_m.shape[1] == 0:
+        return None
     xy, rad, hgt = (
         path.rows(a) for a in (track.pole_xy_m, track.pole_radius_m, track.pole_height_m)
     )
     ball = cylinder_sdf(path.center[:, None], xy, rad, hgt) - path.bound[:, None]
-    seg, obj = path.segments(*np.nonzero(ball <= np.reshape(reach, (-1, 1))))
+    env, obj = np.nonzero(ball <= np.reshape(reach, (-1, 1)))
+    if env.size == 0:
+        return None
+    seg, obj = path.segments(env, obj)
     e = seg % path.num_envs
     xy, rad, hgt = xy[e, obj], rad[e, obj], hgt[e, obj]
     keep = cylinder_sdf(path.mid[seg], xy, rad, hgt) - path.half_length[seg] <= _reach(reach, e)
+    if not keep.any():
+        return None
     seg, params = seg[keep], (xy[keep], rad[keep], hgt[keep])
     p0, p1 = path.p0[seg], path.p1[seg]
     return Pairs(

@@ -174,4 +174,7 @@ def contacts(
 def _check(track: TrackBatch, path: Path, reach, ground, radius_m: float, exact: bool):
     """Per segment of ``path``: the smallest signed distance and its kind (ground included)."""
     families = [f(track, path, reach) for f in (bar_pairs, box_pairs, pole_pairs)]
+    families = [fam for fam in families if fam is not None]
+    if not families:
+        return ground.copy(), np.full(ground.size, GROUND)
     return _segment_minima(families, 2.0 * path.half_length, ground, radius_m, exact)

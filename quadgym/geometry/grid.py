@@ -22,9 +22,10 @@ from quadgym.geometry.batch import TrackBatch
 from quadgym.geometry.distance import box_sdf, cylinder_sdf
 from quadgym.geometry.track import Track
 
-SPACING_M = 0.4  # the bound is loose by at most half a cell diagonal, 0.35 m
+SPACING_M = 0.2  # the bound is loose by at most half a cell diagonal, 0.17 m
 MARGIN_M = 3.0  # around the solids; farther out the bound falls with the distance to the grid
 CHUNK = 4096  # nodes per evaluation (memory: CHUNK x solids)
+EXACT_WITHIN_M = 2.5  # node distances are exact up to here (a query needs <= reach + cell)
 ROUNDING_M = 1e-9  # the bound is lowered by this over the rounding of |q - node|
 
 
@@ -57,16 +58,24 @@ class ClearanceGrid:
 
 
 def _solid_distance(batch: TrackBatch, nodes: np.ndarray) -> np.ndarray:
-    """Smallest signed distance ``(K,)`` of points ``(K, 3)`` to env 0's solids."""
+    """A lower bound ``(K,)`` on the smallest signed distance of points ``(K, 3)`` to env 0's
+    solids: exact within ``EXACT_WITHIN_M`` of a solid's bounding sphere, beyond it the
+    distance to that sphere (every bound a query needs is far below)."""
     centers, rots, halves, _ = batch.solid_boxes
-    local = np.einsum("mji,kmj->kmi", rots[0], nodes[:, None] - centers[0])
-    d = box_sdf(local, halves[0]).min(axis=1, initial=np.inf)
-    if batch.pole_xy_m.shape[1]:
-        poles = cylinder_sdf(
-            nodes[:, None], batch.pole_xy_m[0], batch.pole_radius_m[0], batch.pole_height_m[0]
-        )
-        d = np.minimum(d, poles.min(axis=1))
-    return d
+    spheres = [(centers[0], np.linalg.norm(halves[0], axis=-1))]
+    xy, rad, hgt = batch.pole_xy_m[0], batch.pole_radius_m[0], batch.pole_height_m[0]
+    pole_c = np.column_stack([xy, -hgt / 2])
+    spheres.append((pole_c, np.hypot(rad, hgt / 2)))
+    c = np.concatenate([s[0] for s in spheres])
+    r = np.concatenate([s[1] for s in spheres])
+    d = np.linalg.norm(nodes[:, None] - c, axis=-1) - r  # (K, M + P) sphere bounds
+    m = centers.shape[1]
+    k, j = np.nonzero(d[:, :m] < EXACT_WITHIN_M)
+    local = np.einsum("kji,kj->ki", rots[0, j], nodes[k] - centers[0, j])
+    d[k, j] = box_sdf(local, halves[0, j])
+    k, j = np.nonzero(d[:, m:] < EXACT_WITHIN_M)
+    d[k, m + j] = cylinder_sdf(nodes[k], xy[j], rad[j], hgt[j])
+    return d.min(axis=1, initial=np.inf)
 
 
 @lru_cache(maxsize=16)
