@@ -6,7 +6,8 @@ Positions: N drones spread along the straight legs between consecutive gates (no
 noise of ``--spread`` m), moving 0.1 m per control step (one substep). Prints ms per call
 of each check and the hover env's ms per step; the race env pays gate passes + contacts
 (+ rays) on top of its physics and task, so ``hover / (hover + checks)`` bounds its
-throughput ratio.
+throughput ratio. "contacts (as the race)" is what Race-v0 runs: the clearance at the
+segment ends, the track's clearance grid culling the envs far from every solid.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import time
 import numpy as np
 
 from quadgym.envs import QuadVectorEnv
-from quadgym.geometry import TrackBatch, contacts, gate_passes, load_track
+from quadgym.geometry import TrackBatch, clearance_grid, contacts, gate_passes, load_track
 from quadgym.geometry.sensing import nearest_obstacles_body, next_gates_body, range_sensor
 from quadgym.geometry.shapes import rot_z
 
@@ -51,6 +52,7 @@ def main() -> None:
     counter, rot = np.zeros(n, dtype=np.int64), rot_z(rng.uniform(-np.pi, np.pi, n))
     angles = np.linspace(0, 2 * np.pi, args.rays, endpoint=False)
     dirs = np.stack([np.cos(angles), np.sin(angles), np.zeros_like(angles)], axis=1)
+    grid = clearance_grid(track)
     env = QuadVectorEnv(n)
     env.reset(seed=0)
     action = np.zeros((n, 4), dtype=np.float32)
@@ -60,6 +62,9 @@ def main() -> None:
         "contacts": lambda: contacts(batch, p0, p1, radius_m=0.4),
         "contacts (exact_clearance off)": lambda: contacts(
             batch, p0, p1, radius_m=0.4, exact_clearance=False
+        ),
+        "contacts (as the race)": lambda: contacts(
+            batch, p0, p1, radius_m=0.4, max_clearance_m=1.0, exact_clearance=False, grid=grid
         ),
         "next_gates_body (2)": lambda: next_gates_body(batch, counter, p1, rot),
         "nearest_obstacles_body (2)": lambda: nearest_obstacles_body(batch, p1, rot),
@@ -77,6 +82,8 @@ def main() -> None:
     print(f"  hover / (hover + passes + contacts) = {hover / (hover + checks):.2f}")
     fast = times["gate_passes"] + times["contacts (exact_clearance off)"]
     print(f"  ... with exact_clearance off = {hover / (hover + fast):.2f}")
+    race = times["gate_passes"] + times["contacts (as the race)"]
+    print(f"  ... as the race checks = {hover / (hover + race):.2f}")
 
 
 if __name__ == "__main__":

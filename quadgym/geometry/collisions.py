@@ -69,25 +69,25 @@ def _pair_minima(fam: Pairs, length, best, radius_m, exact: bool) -> np.ndarray:
     d0, d1 = fam.d0, fam.d1
     value = np.minimum(d0, d1)
     lower = 0.5 * (d0 + d1 - length[fam.seg])
-    if exact:
-        # only pairs whose lower bound beats the segment's best may hold its minimum. Convex
-        # along the segment: rising just after the start = minimum at the start (to
-        # END_STEP * L), falling just before the end = minimum at the end
+    if exact:  # only pairs whose lower bound beats the segment's best may hold its minimum
         b, k = np.nonzero(lower < best[fam.seg])
-        q0, q1, params = fam.points(b, k)
-        step = END_STEP * (q1 - q0)
-        rising = fam.sdf(q0 + step, *params) >= d0[b, k]
-        falling = ~rising & (fam.sdf(q1 - step, *params) >= d1[b, k])
-        value[b, k] = np.where(rising, d0[b, k], np.where(falling, d1[b, k], value[b, k]))
-        inner = ~(rising | falling)
-        b, k, q0, q1 = b[inner], k[inner], q0[inner], q1[inner]
-        params = tuple(a[inner] for a in params)
     else:  # contact undecided by the bounds
         b, k = np.nonzero((lower <= radius_m) & (value > radius_m))
-        q0, q1, params = fam.points(b, k)
-    if b.size:
-        samples = tuple(a[:, None] for a in params)  # broadcast over the samples
-        value[b, k], _ = min_along_segments(lambda q: fam.sdf(q, *samples), q0, q1)
+    if b.size == 0:
+        return value.min(axis=0)
+    # convex along the segment: rising just after the start = minimum at the start (to
+    # END_STEP * L), falling just before the end = minimum at the end
+    q0, q1, params = fam.points(b, k)
+    step = END_STEP * (q1 - q0)
+    rising = fam.sdf(q0 + step, *params) >= d0[b, k]
+    falling = ~rising & (fam.sdf(q1 - step, *params) >= d1[b, k])
+    value[b, k] = np.where(rising, d0[b, k], np.where(falling, d1[b, k], value[b, k]))
+    inner = ~(rising | falling)  # the minimum inside the segment: bracketed
+    if inner.any():
+        samples = tuple(a[inner, None] for a in params)  # broadcast over the samples
+        value[b[inner], k[inner]], _ = min_along_segments(
+            lambda q: fam.sdf(q, *samples), q0[inner], q1[inner]
+        )
     return value.min(axis=0)
 
 
