@@ -17,6 +17,7 @@ from quadgym.geometry import (
     load_track,
     save_track,
 )
+from quadgym.geometry.batch import GATE_TABLE
 from quadgym.geometry.generate import GeneratorConfig, PerturbConfig, perturb, random_track
 from quadgym.geometry.sensing import nearest_obstacles_body, next_gates_body, range_sensor
 from quadgym.geometry.shapes import rot_z
@@ -387,3 +388,21 @@ def test_gate_passes_equal_a_substep_by_substep_reference():
         np.testing.assert_array_equal(a, w)
     assert got.count.sum() > 30  # passes met, some of them on a later substep
     assert (got.substep > 0).sum() > 5
+
+
+def test_a_subset_keeps_the_derived_arrays_equal_to_computing_them_again():
+    track = load_track("technical")
+    full = perturb(TrackBatch.from_track(track, 6), np.random.default_rng(2))
+    warm = (full.gate_table, full.gate_bars, full.solid_boxes, full.box_bound_m)  # computed
+    assert warm[0].shape[0] == len(GATE_TABLE)
+    for envs in (slice(0, 4), np.array([5, 1, 3])):
+        part = full.subset(envs)
+        fresh = full.replace()  # the same arrays, nothing derived yet
+        fresh = TrackBatch(**{k: v[envs] for k, v in vars(fresh).items() if k != "laps"})
+        for name in ("gate_table", "gate_rotation", "box_rotation", "gate_bound_m"):
+            np.testing.assert_array_equal(getattr(part, name), getattr(fresh, name))
+        for a, b in zip(
+            part.gate_bars + part.solid_boxes[:3], fresh.gate_bars + fresh.solid_boxes[:3]
+        ):
+            np.testing.assert_array_equal(a, b)
+    assert full.head(6) is full

@@ -186,7 +186,7 @@ class TrackBatch:
 
     def subset(self, envs) -> TrackBatch:
         """The envs ``envs`` (a slice or an index array), with the derived arrays computed
-        so far taken along (a reset's new envs, the envs near a solid)."""
+        so far taken along instead of computed again."""
         names = [f.name for f in dataclasses.fields(self) if f.name != "laps"]
         out = TrackBatch(**{name: getattr(self, name)[envs] for name in names}, laps=self.laps)
         done = self.__dict__

@@ -10,9 +10,12 @@ Every physics substep is integrated one by one (as the fleet task does) and the 
 substep positions goes to :func:`~quadgym.geometry.gate_passes` (forward through the next
 gate's opening shrunk by ``race.vehicle_radius_m``, in order) and
 :func:`~quadgym.geometry.contacts` (a sphere of that radius swept against the frames, poles,
-boxes and the ground). A contact ends the episode ``collision`` (``info["collision_kind"]``
-names the solid: gate_frame, pole, box, ground; a contact wins over a pass in the same step);
-all gates of all laps end it ``completed`` (success); else the time limit.
+boxes and the ground; the track's clearance grid skips the envs far from every solid):
+:mod:`quadgym.tasks.race_events`. A contact ends the episode ``collision``
+(``info["collision_kind"]`` names the solid: gate_frame, pole, box, ground; a contact wins
+over a pass in the same step); all gates of all laps end it ``completed`` (success); else
+the time limit. The ``race`` section is :mod:`quadgym.tasks.race_config`; the envs' tracks
+(task fields, the pool, the batches the checks read) :mod:`quadgym.tasks.race_tracks`.
 
 Levels (``race.level``, cumulative, after the LSY drone-racing levels):
 0 the nominal track and vehicle; 1 the vehicle randomized by the ``randomization`` section
