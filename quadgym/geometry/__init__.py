@@ -14,13 +14,20 @@ from quadgym.geometry.generate import (
     random_track,
     random_tracks,
 )
-from quadgym.geometry.sensing import nearest_obstacles_body, next_gates_body, range_sensor
+from quadgym.geometry.grid import ClearanceGrid, clearance_grid, perturbation_slack
+from quadgym.geometry.sensing import (
+    fibonacci_directions,
+    nearest_obstacles_body,
+    next_gates_body,
+    range_sensor,
+)
 from quadgym.geometry.shapes import Box, Gate, Pole, StartPose
 from quadgym.geometry.track import Track, load_track, save_track, validate_track
 
 __all__ = [
     "KINDS",
     "Box",
+    "ClearanceGrid",
     "Contacts",
     "Gate",
     "GatePasses",
@@ -30,12 +37,15 @@ __all__ = [
     "StartPose",
     "Track",
     "TrackBatch",
+    "clearance_grid",
     "contacts",
+    "fibonacci_directions",
     "gate_passes",
     "load_track",
     "nearest_obstacles_body",
     "next_gates_body",
     "perturb",
+    "perturbation_slack",
     "random_track",
     "random_tracks",
     "range_sensor",

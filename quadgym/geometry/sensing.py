@@ -2,7 +2,9 @@
 
 All batched over N envs; ``rotation_body`` ``(N, 3, 3)`` is the body-to-world rotation R of
 docs/model.md (``p_world = R p_body``), so a world vector v reads ``R^T v`` in the body
-frame.
+frame. :func:`next_gates_body` and :func:`nearest_obstacles_body` also take R as its 9
+row-major entries ``(N,)`` each (:func:`quadgym.tasks.core.rotation_rows`, what a task step
+has at hand).
 
 * :func:`range_sensor`: K rays from the body origin along fixed body-frame directions;
   distance to the first solid (gate bars, poles, boxes, the ground) clipped to
@@ -18,14 +20,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from quadgym.geometry.batch import TrackBatch
+from quadgym.geometry.batch import GT, TrackBatch
 
 _TINY = 1e-12
-
-
-def _to_body(rotation_body, vectors_world):
-    """``R^T v`` for ``(N, 3, 3)`` and ``(N, ..., 3)``."""
-    return np.einsum("nji,n...j->n...i", rotation_body, vectors_world)
 
 
 def _safe(d):
@@ -112,6 +109,16 @@ def _ray_poles(origin, dirs, track: TrackBatch, max_range_m) -> np.ndarray:
     return _env_min(origin.shape[0], env, t)
 
 
+def fibonacci_directions(k: int) -> np.ndarray:
+    """``k`` unit vectors spread evenly over the sphere (golden-angle spiral), ``(k, 3)``:
+    the body-frame directions of a K-ray range sensor."""
+    i = np.arange(k) + 0.5
+    z = 1.0 - 2.0 * i / k
+    phi = np.pi * (3.0 - np.sqrt(5.0)) * i
+    r = np.sqrt(1.0 - z * z)
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+
+
 def range_sensor(
     track: TrackBatch, position_m, rotation_body, directions_body, max_range_m: float = 5.0
 ) -> np.ndarray:
@@ -137,6 +144,21 @@ def range_sensor(
     return np.minimum(t, max_range_m)
 
 
+def _entries(rotation_body) -> list[list[np.ndarray]]:
+    """``R[j][i]`` ``(N, 1)`` from ``(N, 3, 3)`` or the 9 row-major entries ``(N,)`` each."""
+    if isinstance(rotation_body, (tuple, list)):
+        return [
+            [np.asarray(rotation_body[3 * j + i])[..., None] for i in range(3)] for j in range(3)
+        ]
+    return [[rotation_body[:, j, i, None] for i in range(3)] for j in range(3)]
+
+
+def _body_components(rotation_body, v) -> np.ndarray:
+    """``R^T v`` ``(N, K, 3)`` of world vectors given as 3 components ``(N, K)``."""
+    r = _entries(rotation_body)  # R[j][i]
+    return np.stack([r[0][i] * v[0] + r[1][i] * v[1] + r[2][i] * v[2] for i in range(3)], -1)
+
+
 def next_gates_body(
     track: TrackBatch, next_gate, position_m, rotation_body, count: int = 2
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -145,26 +167,36 @@ def next_gates_body(
     Gate ``j`` ahead is ``(next_gate + j) % G``, so the last gates of a lap see the first
     gates of the next one.
     """
-    n = track.num_envs
-    idx = (np.asarray(next_gate, dtype=np.int64).reshape(n, 1) + np.arange(count)) % track.num_gates
-    rows = np.arange(n)[:, None]
-    center = track.gate_center_m[rows, idx] - np.asarray(position_m)[:, None]
-    normal = track.gate_rotation[rows, idx][..., :, 0]
-    return _to_body(rotation_body, center), _to_body(rotation_body, normal)
+    n, g = track.num_envs, track.num_gates
+    idx = (np.asarray(next_gate, dtype=np.int64).reshape(n, 1) + np.arange(count)) % g
+    column = np.arange(n)[:, None] * g + idx
+    p = np.asarray(position_m, dtype=np.float64)
+    c = np.take(track.gate_table[GT["cx"] : GT["cz"] + 1], column, axis=1)  # (3, N, count)
+    center = [c[j] - p[:, j, None] for j in range(3)]
+    normal = np.take(track.gate_table[GT["r00"] : GT["r20"] + 1], column, axis=1)  # x axis
+    return _body_components(rotation_body, center), _body_components(rotation_body, normal)
 
 
-def _closest_points(track: TrackBatch, p) -> np.ndarray:
-    """Closest surface points ``(N, P + B, 3)`` of every pole and box to ``p`` ``(N, 3)``."""
+def _closest_points(track: TrackBatch, p) -> list[np.ndarray]:
+    """Closest surface points of every pole and box to ``p`` ``(N, 3)``: 3 components
+    ``(N, P + B)``, the poles first."""
     xy, rad, hgt = track.pole_xy_m, track.pole_radius_m, track.pole_height_m
-    rel = p[:, None, :2] - xy
-    rho = np.linalg.norm(rel, axis=-1, keepdims=True)
-    scale = np.minimum(1.0, rad[..., None] / np.maximum(rho, _TINY))
-    z = np.clip(p[:, None, 2], -hgt, 0.0)
-    pole_pts = np.concatenate([xy + rel * scale, z[..., None]], axis=-1)
-    rot, half = track.box_rotation, track.box_half_m
-    local = np.einsum("nbji,nbj->nbi", rot, p[:, None] - track.box_center_m)
-    box_pts = track.box_center_m + np.einsum("nbij,nbj->nbi", rot, np.clip(local, -half, half))
-    return np.concatenate([pole_pts, box_pts], axis=1)
+    rx, ry = p[:, 0, None] - xy[..., 0], p[:, 1, None] - xy[..., 1]
+    rho = np.sqrt(rx * rx + ry * ry)
+    scale = np.minimum(1.0, rad / np.maximum(rho, _TINY))
+    z = np.minimum(np.maximum(p[:, 2, None], -hgt), 0.0)  # np.clip, without its overhead
+    pole = [xy[..., 0] + rx * scale, xy[..., 1] + ry * scale, z]
+    rot, half, c = track.box_rotation, track.box_half_m, track.box_center_m
+    d = [p[:, j, None] - c[..., j] for j in range(3)]
+    local = [
+        rot[..., 0, i] * d[0] + rot[..., 1, i] * d[1] + rot[..., 2, i] * d[2] for i in range(3)
+    ]
+    q = [np.minimum(np.maximum(local[i], -half[..., i]), half[..., i]) for i in range(3)]
+    box = [
+        c[..., i] + (rot[..., i, 0] * q[0] + rot[..., i, 1] * q[1] + rot[..., i, 2] * q[2])
+        for i in range(3)
+    ]
+    return [np.concatenate([pole[i], box[i]], axis=1) for i in range(3)]
 
 
 def nearest_obstacles_body(
@@ -172,21 +204,26 @@ def nearest_obstacles_body(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Vectors ``(N, count, 3)`` (body frame) to the nearest poles/boxes and distances.
 
-    Sorted nearest first; slots beyond the track's obstacles, or farther than
-    ``max_range_m``, hold a zero vector and the distance ``max_range_m`` (never NaN).
-    Inside an obstacle the vector is zero and the distance 0.
+    Sorted nearest first (ties: the lower index, poles before boxes); slots beyond the
+    track's obstacles, or farther than ``max_range_m``, hold a zero vector and the distance
+    ``max_range_m`` (never NaN). Inside an obstacle the vector is zero and the distance 0.
     """
     p = np.asarray(position_m, dtype=np.float64)
     n = p.shape[0]
-    vec = _closest_points(track, p) - p[:, None]
-    dist = np.linalg.norm(vec, axis=-1)
+    vec = [a - p[:, i, None] for i, a in enumerate(_closest_points(track, p))]
+    dist = np.sqrt(vec[0] * vec[0] + vec[1] * vec[1] + vec[2] * vec[2])
     m = dist.shape[1]
-    if m < count:
-        vec = np.concatenate([vec, np.zeros((n, count - m, 3))], axis=1)
-        dist = np.concatenate([dist, np.full((n, count - m), np.inf)], axis=1)
-    order = np.argsort(dist, axis=1, kind="stable")[:, :count]
-    rows = np.arange(n)[:, None]
-    vec, dist = vec[rows, order], dist[rows, order]
+    picks = min(count, m)
+    flat = np.empty((n, picks), dtype=np.int64)  # row-major index into (N, P + B)
+    left, rows = dist.copy(), np.arange(n) * m
+    for j in range(picks):  # a stable partial sort: the nearest left, ``picks`` times
+        flat[:, j] = rows + left.argmin(axis=1)
+        if j + 1 < picks:
+            left.ravel()[flat[:, j]] = np.inf
+    dist, vec = np.take(dist, flat), [np.take(c, flat) for c in vec]
+    if picks < count:  # slots beyond the track's obstacles
+        dist = np.concatenate([dist, np.full((n, count - picks), np.inf)], axis=1)
+        vec = [np.concatenate([c, np.zeros((n, count - picks))], axis=1) for c in vec]
     far = dist > max_range_m
-    vec = np.where(far[..., None], 0.0, vec)
-    return _to_body(rotation_body, vec), np.where(far, max_range_m, dist)
+    vec = [np.where(far, 0.0, c) for c in vec]
+    return _body_components(rotation_body, vec), np.where(far, max_range_m, dist)
