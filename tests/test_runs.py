@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 
+import quadgym
 from quadgym.cli.train import main
 from quadgym.runs.rundir import check_model_zip, find_resume_point
 from quadgym.training import (
@@ -41,6 +42,8 @@ SETS = [
 ]
 TINY = ["--set", *SETS, "--no-progress"]
 LONG = [*TINY, "--total-timesteps", "1e7"]
+
+CONFIGS = Path(quadgym.__file__).parent / "configs"
 
 
 def spawn(*args: str) -> subprocess.Popen:
@@ -280,9 +283,12 @@ def test_total_timesteps_inside_a_rollout_is_said(tmp_path, capsys):
     assert summary(run)["timesteps"] == 256 and summary(run)["total_timesteps"] == 200
 
 
-def test_the_default_config_ends_on_a_whole_rollout():
-    """A plain quadgym-train (the default config) says nothing about rounding."""
-    cfg = load_train_config()
+@pytest.mark.parametrize(
+    "name", [None, *sorted(p.stem for p in CONFIGS.glob("*_ppo.yaml"))], ids=str
+)
+def test_every_packaged_config_ends_on_a_whole_rollout(name):
+    """A plain quadgym-train (the default, or any packaged config) says nothing about rounding."""
+    cfg = load_train_config(name)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         say_rounding(cfg.train.total_timesteps, 0, cfg.ppo.n_steps * cfg.train.num_envs)

@@ -39,7 +39,7 @@ ppo:
     log_std_init: -1.0
 train:
   num_envs: 128
-  total_timesteps: 3000000
+  total_timesteps: 3006464
   seed: 0
   normalize_obs: true
   normalize_reward: true

@@ -23,7 +23,7 @@ ppo:
     log_std_init: -1.0        # std 0.37: +/-37 % of m g thrust, +/-1.1 rad/s roll/pitch rate
 train:
   num_envs: 128
-  total_timesteps: 4000000
+  total_timesteps: 4005888
   seed: 0
   normalize_obs: true
   normalize_reward: true

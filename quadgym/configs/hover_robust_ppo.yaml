@@ -81,7 +81,7 @@ train:
   # 256 envs x 32 steps instead of 128 x 64: 1.25x the steps per second (half the policy and
   # env calls per step) and, seeds 1 and 2, flying at 8M steps instead of 12M.
   num_envs: 256
-  total_timesteps: 30000000   # ~10 min on one core; the targets are met from 14M (bench)
+  total_timesteps: 30007296   # ~10 min on one core; the targets are met from 14M (bench)
   seed: 0
   normalize_obs: true
   normalize_reward: true

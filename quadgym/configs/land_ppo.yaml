@@ -22,7 +22,7 @@ ppo:
     log_std_init: -1.0
 train:
   num_envs: 128
-  total_timesteps: 6000000
+  total_timesteps: 6004736
   seed: 0
   normalize_obs: true
   normalize_reward: true

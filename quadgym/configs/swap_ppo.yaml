@@ -24,7 +24,7 @@ ppo:
     log_std_init: -1.0
 train:
   num_envs: 256
-  total_timesteps: 5000000   # ~40 min measured under load here (benchmarks/bench_fleet.py)
+  total_timesteps: 5013504   # ~40 min measured under load here (benchmarks/bench_fleet.py)
   seed: 0
   normalize_obs: true
   normalize_reward: true

@@ -24,7 +24,7 @@ ppo:
     log_std_init: -1.0
 train:
   num_envs: 128
-  total_timesteps: 4000000     # 8M: 0.3 cm but 6 % flips at the start (lr decays too slowly)
+  total_timesteps: 4005888     # 8M: 0.3 cm but 6 % flips at the start (lr decays too slowly)
   seed: 0
   normalize_obs: true
   normalize_reward: true

@@ -21,7 +21,7 @@ ppo:
     log_std_init: -1.0
 train:
   num_envs: 128
-  total_timesteps: 4000000
+  total_timesteps: 4005888
   seed: 0
   normalize_obs: true
   normalize_reward: true
