@@ -8,10 +8,8 @@ import math
 import os
 import pickle
 import shutil
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -683,22 +681,27 @@ def test_cli_output_piped_into_a_reader_that_leaves_loses_nothing(tmp_path):
 
 
 def test_cli_ctrl_c_during_start_up_is_one_line_exit_130(run_dir, tmp_path):
-    proc = subprocess.Popen(
-        [CLI, "--policy", str(run_dir), "--out", str(tmp_path / "o")],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
+    # A real SIGINT while the command imports torch (deep in start-up), made deterministic:
+    # an import hook sends it to the process itself at that moment.
+    code = (
+        "import os, signal, sys\n"
+        "class CtrlC:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name == 'torch':\n"
+        "            sys.meta_path.remove(self)\n"
+        "            os.kill(os.getpid(), signal.SIGINT)\n"
+        "sys.meta_path.insert(0, CtrlC())\n"
+        "sys.argv[0] = 'quadgym-evaluate'\n"
+        "from quadgym.cli.evaluate import main\n"
+        "sys.exit(main())\n"
     )
-    maps = Path(f"/proc/{proc.pid}/maps")
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and proc.poll() is None:
-        if "libtorch" in maps.read_text():  # importing torch: deep in start-up
-            break
-        time.sleep(0.005)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
-    assert err.strip() == "quadgym-evaluate: interrupted (SIGINT)"
+    args = ["--policy", str(run_dir), "--out", str(tmp_path / "o")]
+    run = subprocess.run(
+        [sys.executable, "-c", code, *args], capture_output=True, text=True, timeout=120
+    )
+    assert run.returncode == 130, run.stderr
+    assert run.stderr.strip() == "quadgym-evaluate: interrupted (SIGINT)"
+    assert not (tmp_path / "o" / "metrics.json").exists()
 
 
 # --------------------------------------------------------------------------- control period
