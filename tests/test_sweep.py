@@ -19,6 +19,7 @@ import pytest
 import yaml
 
 from quadgym.cli.sweep import main
+from quadgym.config import ConfigError
 from quadgym.sweeps.results import bootstrap_ci, describe, iqm
 from quadgym.sweeps.space import Target
 from quadgym.sweeps.spec import load_sweep
@@ -416,17 +417,11 @@ def test_search_with_optuna_and_asha_writes_the_best_config(tmp_path):
         "ppo.policy_kwargs.activation_fn": {"choice": ["tanh", "relu"]},
     }
     asha = {"type": "asha", "grace_period": 512, "reduction_factor": 2}
-    start = {
-        "ppo.learning_rate": 5.0e-4,
-        "ppo.n_epochs": 2,
-        "ppo.policy_kwargs.activation_fn": "relu",
-    }
     search = {
         "space": space,
         "metric": "final_error_median_m",
         "num_samples": 4,
         "scheduler": asha,
-        "start_points": [start],
     }
     sweep = write_sweep(tmp_path / "s.yaml", 1536, search=search)
     storage = tmp_path / "sweeps"
@@ -435,7 +430,6 @@ def test_search_with_optuna_and_asha_writes_the_best_config(tmp_path):
     (sweep_dir,) = storage.iterdir()
     results = json.loads((sweep_dir / "results.json").read_text())
     assert len(results["trials"]) == 4
-    assert start in [t["params"] for t in results["trials"]]  # the start point was tried
     for t in results["trials"]:
         p = t["params"]
         assert 1e-4 <= p["ppo.learning_rate"] <= 1e-3 and p["ppo.n_epochs"] in (1, 2)
@@ -489,6 +483,28 @@ def test_time_to_target_search_stops_trials_at_the_target(tmp_path):
             assert gap > 9 and final["time_to_target_s"] == pytest.approx(UNREACHED_S * gap)
             assert final["steps_to_target"] == pytest.approx(2 * 1024 * gap)
             assert trial["time_to_target_s"] is None and trial["steps_to_target"] is None
+
+
+def test_start_points_reach_optuna_under_tunes_flattened_names(tmp_path):
+    from quadgym.sweeps.runner import _search_config, require_ray
+
+    require_ray()
+    start = {"ppo.learning_rate": 5.0e-4, "ppo.n_epochs": 2}
+    search = {
+        "space": {
+            "ppo.learning_rate": {"loguniform": [1.0e-4, 1.0e-3]},
+            "ppo.n_epochs": {"randint": [1, 3]},
+        },
+        "metric": "final_error_median_m",
+        "start_points": [start],
+    }
+    spec = load_sweep(write_sweep(tmp_path / "s.yaml", 512, search=search))
+    optuna = _search_config(spec)["search_alg"]
+    # Tune hands the sampler the param space {"search": {...}} flattened with "/"
+    assert optuna._points_to_evaluate == [{f"search/{k}": v for k, v in start.items()}]
+    bad = {**search, "start_points": [{"ppo.learning_rate": 5.0e-4}]}
+    with pytest.raises(ConfigError, match=r"start_points\[0\].*ppo\.n_epochs"):
+        load_sweep(write_sweep(tmp_path / "b.yaml", 512, search=bad))
 
 
 def test_target_shortfall_ranks_closer_evaluations_first():
