@@ -39,7 +39,6 @@ from reference import reference_s  # noqa: E402  (benchmarks/reference.py, run a
 from quadgym.training import load_train_config, train  # noqa: E402
 
 TARGET_TIME_S = 10.0
-TARGET_MAX_TIME_S = 15.0  # no seed over this (nominal)
 TARGET_SUCCESS = 0.95
 TARGET_MEDIAN_M = 0.02
 

@@ -201,6 +201,19 @@ def trial_config(base: Mapping[str, Any], values: Mapping[str, Any], where: str)
         raise ConfigError(f"{where}: {exc}") from None
 
 
+def _resources(value: Any) -> Resources:
+    """The ``resources`` section (None: one CPU per trial, as many at once as fit)."""
+    from quadgym.config import from_dict
+
+    res = value or {}
+    if not isinstance(res, Mapping):
+        raise ConfigError(f"resources: expected a mapping, got {res!r}")
+    resources = from_dict(Resources, res, prefix="resources")
+    check_int(resources.cpus_per_trial, "resources.cpus_per_trial", 1)
+    check_int(resources.max_concurrent_trials, "resources.max_concurrent_trials", 0)
+    return resources
+
+
 def build_sweep(data: Mapping[str, Any], name: str, overrides: Sequence[str] = ()) -> SweepSpec:
     """Validate a sweep mapping and build every grid trial's config (``--set`` in overrides:
     ``env.``/``ppo.``/``train.`` keys change the base, other keys the sweep file)."""
@@ -214,14 +227,7 @@ def build_sweep(data: Mapping[str, Any], name: str, overrides: Sequence[str] = (
             raise ConfigError(f"unknown sweep key {key!r}; allowed keys: {list(SWEEP_KEYS)}")
     base = _base_mapping(data.get("base"), data.get("set"), train_over)
     base_cfg = trial_config(base, {}, "base")
-    from quadgym.config import from_dict
-
-    res = data.get("resources") or {}
-    if not isinstance(res, Mapping):
-        raise ConfigError(f"resources: expected a mapping, got {res!r}")
-    resources = from_dict(Resources, res, prefix="resources")
-    check_int(resources.cpus_per_trial, "resources.cpus_per_trial", 1)
-    check_int(resources.max_concurrent_trials, "resources.max_concurrent_trials", 0)
+    resources = _resources(data.get("resources"))
     # One trial = cpus_per_trial cores: torch gets as many threads, no progress bar.
     base = deep_merge(
         base, {"train": {"torch_threads": resources.cpus_per_trial, "progress_bar": False}}
