@@ -272,6 +272,25 @@ def test_update_threads_apply_to_the_gradient_updates_only(tmp_path):
         load_train_config("hover_ppo", ["train.update_threads=0"])
 
 
+def test_fused_adam_is_the_same_update_and_survives_a_reload(tmp_path):
+    import torch
+    from stable_baselines3 import PPO
+
+    models = {}
+    for fused in (False, True):
+        sets = [*TINY_SETS, f"ppo.policy_kwargs.optimizer_kwargs.fused={fused}"]
+        cfg = load_train_config("hover_ppo", [*sets, "train.total_timesteps=256"])
+        res = train(cfg, run_dir=tmp_path / f"fused_{fused}", log=None)
+        models[fused] = res.model
+        groups = res.model.policy.optimizer.param_groups
+        assert groups[0]["eps"] == 1e-5 and bool(groups[0]["fused"]) is fused
+    plain, fused = (dict(m.policy.named_parameters()) for m in (models[False], models[True]))
+    for name, p in plain.items():  # the same seed, rollouts and update rule: float rounding only
+        torch.testing.assert_close(fused[name], p, rtol=1e-4, atol=1e-6, msg=name)
+    reloaded = PPO.load(tmp_path / "fused_True" / "model.zip", device="cpu")
+    assert reloaded.policy.optimizer.param_groups[0]["fused"] is True
+
+
 def test_keyboard_interrupt_saves_a_resumable_run(tmp_path):
     from stable_baselines3.common.callbacks import BaseCallback
 

@@ -90,6 +90,32 @@ class NetArchConfig:
 
 
 @dataclass(frozen=True)
+class OptimizerKwargsConfig:
+    """``optimizer_kwargs`` of SB3's policy for its Adam optimizer (names as in torch).
+
+    ``eps`` is SB3's own choice for PPO (1e-5; SB3 drops it when any optimizer_kwargs are
+    given, so it is spelled out here). ``fused``: torch's fused Adam kernel, one call per step
+    for all parameters instead of a loop over them: the same update rule, ~0.8 ms less per
+    2048-sample minibatch on a 64x64 MLP here (docs/results.md "Training speed").
+    """
+
+    eps: float = 1e-5
+    fused: bool = False
+
+    def __post_init__(self) -> None:
+        check(
+            math.isfinite(self.eps) and self.eps > 0,
+            "ppo.policy_kwargs.optimizer_kwargs.eps",
+            "a finite number > 0",
+            self.eps,
+        )
+
+    def to_sb3(self) -> dict[str, Any]:
+        """Adam's keyword arguments (``fused`` only when on: off is torch's own default)."""
+        return {"eps": self.eps, "fused": True} if self.fused else {"eps": self.eps}
+
+
+@dataclass(frozen=True)
 class PolicyKwargsConfig:
     """``policy_kwargs`` of the SB3 ``MlpPolicy`` (names as in SB3).
 
@@ -101,6 +127,7 @@ class PolicyKwargsConfig:
     activation_fn: Literal["tanh", "relu", "elu", "leaky_relu", "gelu", "silu"] = "tanh"
     log_std_init: float = 0.0
     ortho_init: bool = True
+    optimizer_kwargs: OptimizerKwargsConfig = field(default_factory=OptimizerKwargsConfig)
 
     def __post_init__(self) -> None:
         key = "ppo.policy_kwargs.net_arch"
@@ -147,6 +174,7 @@ class PolicyKwargsConfig:
             "activation_fn": acts[self.activation_fn],
             "log_std_init": self.log_std_init,
             "ortho_init": self.ortho_init,
+            "optimizer_kwargs": self.optimizer_kwargs.to_sb3(),
         }
 
 
