@@ -94,11 +94,17 @@ def run(
     seed: int | None = None,
     run_dir: str | None = None,
     launched_at: float | None = None,
+    stop_at: tuple[float, float | None] | None = None,
 ) -> dict:
     """Train ``config`` for ``budget_s`` seconds, evaluating every ``eval_every`` steps.
 
     ``launched_at``: ``time.time()`` when the command started (default: this module's import).
+    ``stop_at``: ``(success, median_m)``: stop at the first evaluation that meets them.
     """
+
+    def on_eval(row: dict) -> bool:
+        return stop_at is None or first_reaching([row], *stop_at) is None
+
     sets = [
         *overrides,
         f"train.eval_freq={eval_every}",
@@ -117,6 +123,7 @@ def run(
             run_dir=Path(run_dir or Path(tmp) / "run"),
             log=print,
             extra_callbacks=[stop_after(budget_s)],
+            on_eval=on_eval,
         )
     return {
         "config": config,
@@ -195,6 +202,7 @@ def run_seeds(args, targets: tuple) -> None:
             cmd += ["--budget-s", str(args.budget_s), "--eval-every", str(args.eval_every)]
             cmd += ["--episodes", str(args.episodes), "--json", str(path)]
             cmd += ["--target", repr(success), repr(time_s), repr(median_m)]
+            cmd += ["--stop-at-target"] if args.stop_at_target else []
             cmd += ["--launched-at", repr(time.time())]
             subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
             out = json.loads(path.read_text())
@@ -239,6 +247,9 @@ def main(
     p.add_argument("--seeds", type=int, nargs="+", default=None, help="one process per seed")
     p.add_argument("--json", default=None, help="also write the result here")
     p.add_argument("--run-dir", default=None, help="keep the run here (default: a temp dir)")
+    p.add_argument(
+        "--stop-at-target", action="store_true", help="end a run at its first target evaluation"
+    )
     p.add_argument("--launched-at", type=float, default=None, help=argparse.SUPPRESS)
     p.add_argument("--target", nargs=3, default=None, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
@@ -256,6 +267,7 @@ def main(
         args.seed,
         args.run_dir,
         args.launched_at,
+        (targets[0], targets[2]) if args.stop_at_target else None,
     )
     report(out, *targets)
     if args.json:
