@@ -291,6 +291,22 @@ def test_fused_adam_is_the_same_update_and_survives_a_reload(tmp_path):
     assert reloaded.policy.optimizer.param_groups[0]["fused"] is True
 
 
+def test_a_training_run_imports_no_controllers_scipy_or_plotting(tmp_path):
+    """Start-up counts in the time to a policy: train() loads what it runs, nothing more."""
+    code = (
+        "import json, sys\n"
+        "from quadgym.cli.train import main\n"
+        f"assert main({[*TINY, '--run-dir', str(tmp_path / 'run')]!r}) == 0\n"
+        "heavy = ('scipy', 'matplotlib', 'quadgym.controllers', 'ray', 'onnx', 'moviepy')\n"
+        "print(json.dumps([m for m in heavy if m in sys.modules]))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout
+    assert json.loads(out.strip().splitlines()[-1]) == []
+    assert (tmp_path / "run" / "summary.json").is_file()
+
+
 def test_keyboard_interrupt_saves_a_resumable_run(tmp_path):
     from stable_baselines3.common.callbacks import BaseCallback
 
