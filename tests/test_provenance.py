@@ -140,3 +140,17 @@ def test_a_hand_edited_config_yaml_is_refused_by_resume_evaluate_and_export(run,
     ]:
         refused(cli(command, *args, cwd=tmp_path), "train.normalize_obs", "edited")
     assert not (tmp_path / "e").exists() and not (tmp_path / "p.onnx").exists()
+
+
+def test_an_option_added_after_a_model_was_saved_is_not_a_change():
+    from quadgym.runs.provenance import unresumable
+    from quadgym.training import load_train_config
+
+    new = to_dict(load_train_config("hover_ppo", []))
+    old = json.loads(json.dumps(new))
+    del old["ppo"]["policy_kwargs"]["optimizer_kwargs"]  # recorded before the option existed
+    assert unresumable(old, new) == []
+    old["ppo"]["policy_kwargs"]["log_std_init"] = -2.0  # a real change is still one
+    assert unresumable(old, new) == [("ppo.policy_kwargs.log_std_init", -2.0, -1.0)]
+    del new["ppo"]["gamma"]  # an option the model had and the config lost
+    assert ("ppo.gamma", 0.99, None) in unresumable(old, new)

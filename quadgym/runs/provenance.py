@@ -41,10 +41,17 @@ RESUMABLE = (
 
 
 def differences(old: Any, new: Any, prefix: str = "") -> list[tuple[str, Any, Any]]:
-    """``(dotted key, old, new)`` of every leaf where two plain config dicts differ."""
+    """``(dotted key, old, new)`` of every leaf where two plain config dicts differ.
+
+    A key ``old`` lacks is an option added after ``old`` was recorded: not a difference (an
+    option is added with the default that keeps the earlier behaviour, so a model trained
+    before it stays resumable, evaluable and exportable).
+    """
     if isinstance(old, Mapping) and isinstance(new, Mapping):
         out = []
         for key in dict.fromkeys([*old, *new]):
+            if key not in old:
+                continue
             dotted = f"{prefix}.{key}" if prefix else str(key)
             out += differences(old.get(key), new.get(key), dotted)
         return out
