@@ -27,12 +27,11 @@ side, as in road traffic. All vectors NED (z down), world frame.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from quadgym.config import ConfigError
+from quadgym.config import check, check_number, is_number
 from quadgym.fleet.neighbours import nearest_neighbours
 
 _DOWN = np.array([0.0, 0.0, 1.0])
@@ -58,17 +57,13 @@ class OrcaConfig:
 
     def __post_init__(self) -> None:
         for key in ("radius_m", "time_horizon_s", "max_speed_m_s", "sensing_range_m"):
-            value = getattr(self, key)
-            if not (math.isfinite(value) and value > 0):
-                raise ConfigError(f"avoidance.{key} must be a finite number > 0, got {value!r}")
-        if not (math.isfinite(self.right_hand_bias) and 0 <= self.right_hand_bias <= 1):
-            raise ConfigError(
-                f"avoidance.right_hand_bias must be in [0, 1], got {self.right_hand_bias!r}"
-            )
+            check_number(f"avoidance.{key}", getattr(self, key), gt=0)
+        bias = self.right_hand_bias
+        check(is_number(bias) and 0 <= bias <= 1, "avoidance.right_hand_bias", "in [0, 1]", bias)
         for key in ("neighbours", "iterations"):
             value = getattr(self, key)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ConfigError(f"avoidance.{key} must be an integer >= 1, got {value!r}")
+            integer = isinstance(value, int) and not isinstance(value, bool)
+            check(integer and value >= 1, f"avoidance.{key}", "an integer >= 1", value)
 
 
 def preferred_velocity(position_m, goal_m, max_speed_m_s: float, gain_1_s: float = 1.0):

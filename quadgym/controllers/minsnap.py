@@ -32,6 +32,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from quadgym.config import ConfigError, check_number
 from quadgym.dynamics.params import QuadrotorParams
 from quadgym.geometry import Track, TrackBatch, contacts
 
@@ -203,10 +204,9 @@ class Limits:
 
     def __post_init__(self) -> None:
         if not 0 <= self.min_thrust_fraction < self.max_thrust_fraction <= 1:
-            raise ValueError("need 0 <= min_thrust_fraction < max_thrust_fraction <= 1")
+            raise ConfigError("need 0 <= min_thrust_fraction < max_thrust_fraction <= 1")
         for name in ("max_tilt_rad", "max_body_rate_rad_s", "vehicle_radius_m"):
-            if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
-                raise ValueError(f"{name} must be a finite number > 0")
+            check_number(name, getattr(self, name), gt=0)
 
 
 def _samples(traj: PolynomialTrajectory, per_segment: int) -> np.ndarray:

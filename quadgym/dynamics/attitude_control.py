@@ -17,19 +17,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from quadgym.config import ConfigError
+from quadgym.config import check, is_number
 from quadgym.dynamics.model import rotation_terms
 from quadgym.dynamics.params import QuadrotorParams
 
 
 def _check_vector(section: str, key: str, value, size: int) -> None:
-    if not (len(value) == size and all(math.isfinite(v) and v >= 0 for v in value)):
-        raise ConfigError(f"{section}.{key} must be {size} finite numbers >= 0, got {value!r}")
+    ok = len(value) == size and all(is_number(v) and v >= 0 for v in value)
+    check(ok, f"{section}.{key}", f"{size} finite numbers >= 0", value)
 
 
 def _check_fraction(section: str, key: str, value, hi: float) -> None:
-    if not (math.isfinite(value) and 0 < value < hi):
-        raise ConfigError(f"{section}.{key} must be in (0, {hi:.4g}), got {value!r}")
+    check(is_number(value) and 0 < value < hi, f"{section}.{key}", f"in (0, {hi:.4g})", value)
 
 
 @dataclass(frozen=True)

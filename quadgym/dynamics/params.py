@@ -11,17 +11,18 @@ from typing import Literal
 
 import numpy as np
 
-from quadgym.config import ConfigError, from_dict, load_yaml, resolve_config_path
+from quadgym.config import (
+    ConfigError,
+    check,
+    check_number,
+    from_dict,
+    is_number,
+    load_yaml,
+    resolve_config_path,
+)
 
 DEFAULT_VEHICLE = "iron_drone"
 ROTOR_COUNT = 4  # the state holds four rotor speeds (state.py)
-
-
-def _require(name: str, value, allowed: str, ok) -> None:
-    """Raise ConfigError naming ``name`` unless ``value`` is a finite number with ``ok``."""
-    number = isinstance(value, (int, float)) and not isinstance(value, bool)
-    if not (number and math.isfinite(value) and ok(value)):
-        raise ConfigError(f"{name} must be a finite number {allowed}, got {value!r}")
 
 
 def _snap(value: float, scale: float) -> float:
@@ -112,15 +113,24 @@ class QuadrotorParams:
             "control_hz",
         )
         for name in positive:
-            _require(name, getattr(self, name), "> 0", lambda v: v > 0)
+            check_number(name, getattr(self, name), gt=0)
         for name in ("j_r_kg_m2", "k_t_N_s_m", "k_r_Nm_s_rad", "omega_cmd_min_rad_s"):
-            _require(name, getattr(self, name), ">= 0", lambda v: v >= 0)
-        if self.tau_motor_down_s is not None:
-            _require("tau_motor_down_s", self.tau_motor_down_s, "> 0 (or null)", lambda v: v > 0)
-        if not (isinstance(self.physics_substeps, int) and self.physics_substeps >= 1):
-            raise ConfigError(
-                f"physics_substeps must be an integer >= 1, got {self.physics_substeps!r}"
+            check_number(name, getattr(self, name), ge=0)
+        down = self.tau_motor_down_s
+        if down is not None:
+            check(
+                is_number(down) and down > 0,
+                "tau_motor_down_s",
+                "a finite number > 0 (or null)",
+                down,
             )
+        substeps = self.physics_substeps
+        check(
+            isinstance(substeps, int) and substeps >= 1,
+            "physics_substeps",
+            "an integer >= 1",
+            substeps,
+        )
         if self.omega_cmd_min_rad_s >= self.omega_cmd_max_rad_s:
             raise ConfigError(
                 f"omega_cmd_min_rad_s ({self.omega_cmd_min_rad_s}) must be below "
@@ -147,8 +157,7 @@ class QuadrotorParams:
                     f"rotor_angles_deg must list {ROTOR_COUNT} arm angles (deg) with layout "
                     f"'custom', got {angles!r}"
                 )
-            if not all(isinstance(a, (int, float)) and math.isfinite(a) for a in angles):
-                raise ConfigError(f"rotor_angles_deg must be finite numbers, got {angles!r}")
+            check(all(map(is_number, angles)), "rotor_angles_deg", "finite numbers", angles)
             wrapped = sorted(round(a % 360.0, 9) for a in angles)
             if len(set(wrapped)) != ROTOR_COUNT:
                 raise ConfigError(f"rotor_angles_deg must be distinct arms, got {angles!r}")

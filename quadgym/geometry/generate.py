@@ -16,12 +16,11 @@ level-2 randomization of lsy_drone_racing (``config/level2.toml``: gates +-0.15 
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from quadgym.config import ConfigError
+from quadgym.config import ConfigError, check, is_number
 from quadgym.geometry.batch import TrackBatch
 from quadgym.geometry.distance import point_segment_distance
 from quadgym.geometry.shapes import Gate, Pole, StartPose
@@ -47,17 +46,17 @@ class GeneratorConfig:
     max_tries: int = 500
 
     def __post_init__(self) -> None:
-        if self.num_gates < 2:
-            raise ConfigError(f"generator.num_gates: must be >= 2, got {self.num_gates}")
+        check(self.num_gates >= 2, "generator.num_gates", ">= 2", self.num_gates)
         for key in ("loop_radius_m", "altitude_m"):
             lo, hi = getattr(self, key)
-            if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo <= hi):
-                raise ConfigError(f"generator.{key}: need 0 < low <= high, got {[lo, hi]}")
-        if not 0 < self.min_gate_distance_m < self.max_gate_distance_m:
-            raise ConfigError(
-                "generator.min_gate_distance_m: must be > 0 and below "
-                f"max_gate_distance_m, got {self.min_gate_distance_m}"
-            )
+            ok = is_number(lo) and is_number(hi) and 0 < lo <= hi
+            check(ok, f"generator.{key}", "[low, high] with 0 < low <= high", [lo, hi])
+        check(
+            0 < self.min_gate_distance_m < self.max_gate_distance_m,
+            "generator.min_gate_distance_m",
+            "> 0 and below max_gate_distance_m",
+            self.min_gate_distance_m,
+        )
 
 
 def _gate_loop(rng: np.random.Generator, cfg: GeneratorConfig) -> np.ndarray | None:
@@ -139,9 +138,11 @@ class PerturbConfig:
     obstacle_position_m: tuple[float, float] = (0.15, 0.15)
 
     def __post_init__(self) -> None:
-        values = (*self.gate_position_m, self.gate_yaw_rad, *self.obstacle_position_m)
-        if not all(math.isfinite(v) and v >= 0 for v in values):
-            raise ConfigError(f"perturbation: half-widths must be finite and >= 0, got {self}")
+        for key in ("gate_position_m", "gate_yaw_rad", "obstacle_position_m"):
+            value = getattr(self, key)
+            widths = value if isinstance(value, (tuple, list)) else (value,)
+            ok = all(is_number(v) and v >= 0 for v in widths)
+            check(ok, f"perturbation.{key}", "half-widths that are finite and >= 0", value)
 
 
 def perturb(

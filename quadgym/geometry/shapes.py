@@ -21,10 +21,11 @@ smaller gates for a smaller vehicle.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from quadgym.config import is_number
 
 Vec3 = tuple[float, float, float]
 
@@ -50,12 +51,12 @@ def rot_zy(yaw_rad: np.ndarray, pitch_rad: np.ndarray) -> np.ndarray:
 # the shape (``track.gates[2]: width_m ...``).
 def _check_positive(**values: float) -> None:
     for name, value in values.items():
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        if not (is_number(value) and value > 0):
             raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
 
 
 def _check_finite(name: str, values) -> None:
-    if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values):
+    if not all(map(is_number, values)):
         raise ValueError(f"{name} must hold finite numbers, got {list(values)!r}")
 
 

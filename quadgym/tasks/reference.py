@@ -26,7 +26,7 @@ from typing import Literal, NamedTuple
 
 import numpy as np
 
-from quadgym.config import check
+from quadgym.config import check, check_number
 
 KINDS = ("circle", "figure8", "random")
 
@@ -74,20 +74,14 @@ class TrackConfig:
         check(self.random_terms >= 1, "track.random_terms", "an integer >= 1", self.random_terms)
         _range("track.random_freq_hz", self.random_freq_hz)
         for key in ("max_speed_m_s", "max_accel_m_s2", "success_rms_m"):
-            value = getattr(self, key)
-            check(math.isfinite(value) and value > 0, f"track.{key}", "a finite number > 0", value)
+            check_number(f"track.{key}", getattr(self, key), gt=0)
         check(
             all(isinstance(k, int) and k >= 0 for k in self.lookahead_steps),
             "track.lookahead_steps",
             "a list of integers >= 0 (control steps ahead)",
             list(self.lookahead_steps),
         )
-        check(
-            math.isfinite(self.transient_s) and self.transient_s >= 0,
-            "track.transient_s",
-            "a finite number >= 0",
-            self.transient_s,
-        )
+        check_number("track.transient_s", self.transient_s, ge=0)
 
 
 class Reference(NamedTuple):

@@ -27,6 +27,7 @@ from typing import Any, Literal
 from quadgym.config import (
     ConfigError,
     check,
+    check_number,
     deep_merge,
     from_dict,
     load_yaml,
@@ -191,8 +192,7 @@ class PPOConfig:
         if self.clip_range_vf is not None:
             check(self.clip_range_vf > 0, "ppo.clip_range_vf", "> 0 or null", self.clip_range_vf)
         for key in ("ent_coef", "vf_coef"):
-            value = getattr(self, key)
-            check(math.isfinite(value) and value >= 0, f"ppo.{key}", "a finite number >= 0", value)
+            check_number(f"ppo.{key}", getattr(self, key), ge=0)
         check(self.max_grad_norm > 0, "ppo.max_grad_norm", "> 0", self.max_grad_norm)
         if self.target_kl is not None:
             check(self.target_kl > 0, "ppo.target_kl", "> 0 or null", self.target_kl)
