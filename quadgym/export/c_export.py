@@ -4,8 +4,8 @@ The run is read exactly as for ONNX (:func:`quadgym.export.extract.load_policy`)
 dense layers (:func:`~quadgym.export.extract.actor_layers`) and the folded normalization
 (:class:`~quadgym.export.c_source.FoldedNormalization`) are written as C99 by
 :mod:`quadgym.export.c_source`. Before anything is written, the same arithmetic in NumPy
-float32 must match SB3's ``predict`` to ``VERIFY_TOL`` on observations of a short flight; the
-tests compile the C and compare it with onnxruntime.
+float32 must match SB3's ``predict`` to :data:`~quadgym.export.extract.VERIFY_TOL` on
+observations of a short flight; the tests compile the C and compare it with onnxruntime.
 """
 
 from __future__ import annotations
@@ -31,7 +31,9 @@ from quadgym.export.extract import (
     ExportError,
     actor_layers,
     apply_activation,
+    check_out_parent,
     load_policy,
+    matched_actions,
     quadgym_version,
     sb3_actions,
     verification_observations,
@@ -41,7 +43,6 @@ from quadgym.export.sidecar import build_sidecar
 
 C_SIDECAR_FORMAT = "quadgym-c-policy"
 SIDECAR_NAME = "policy.json"
-VERIFY_TOL = 1e-5
 
 
 @dataclass(frozen=True)
@@ -66,9 +67,7 @@ def _check_out_dir(out: Path) -> None:
         )
     if out.exists() and not out.is_dir():
         raise ExportError(f"--out {str(out)!r}: is a file; --format c needs a directory")
-    parent = next((p for p in out.absolute().parents if p.exists()), None)
-    if parent is not None and not parent.is_dir():
-        raise ExportError(f"--out {str(out)!r}: {str(parent)!r} is not a directory")
+    check_out_parent(out)
 
 
 def c_actions(layers, norm: FoldedNormalization, obs: np.ndarray) -> np.ndarray:
@@ -97,10 +96,7 @@ def _verify(agent, layers, norm: FoldedNormalization, samples: int, seed: int) -
     ExportError above ``VERIFY_TOL`` (then nothing is written)."""
     obs = verification_observations(agent, agent.task_config, samples, seed)
     got, expected = c_actions(layers, norm, obs), sb3_actions(agent, obs)
-    diff = float(np.max(np.abs(got - expected))) if len(obs) else 0.0
-    if not diff <= VERIFY_TOL:
-        raise ExportError(f"the C arithmetic differs from SB3 predict by {diff:.3g} > {VERIFY_TOL}")
-    return diff, len(obs)
+    return matched_actions(got, expected, "the C arithmetic"), len(obs)
 
 
 def export_c(

@@ -3,10 +3,10 @@
 Both :mod:`quadgym.export.onnx_export` and :mod:`quadgym.export.c_export` start from
 :func:`load_policy` (run directory -> SB3 PPO agent checked against its training env, plus the
 sidecar's ``source``), verify against :func:`sb3_actions` on :func:`verification_observations`
-and write with :func:`write_files`. :func:`actor_layers` reads the deterministic actor as plain
-float32 dense layers for code generators; :func:`apply_activation` evaluates their
-activations in NumPy, so a generator's arithmetic can be checked against SB3 before anything
-is written.
+to :data:`VERIFY_TOL` (:func:`matched_actions`) and write with :func:`write_files`.
+:func:`actor_layers` reads the deterministic actor as plain float32 dense layers for code
+generators; :func:`apply_activation` evaluates their activations in NumPy, so a generator's
+arithmetic can be checked against SB3 before anything is written.
 
 The deterministic actor (SB3 ``MlpPolicy`` with a Gaussian head; SB3 docs, "Exporting models")::
 
@@ -35,6 +35,11 @@ ACTIVATIONS = {
     "GELU": "gelu",  # 0.5 x (1 + erf(x / sqrt 2)) (approximate="none" only)
     "SiLU": "silu",  # x / (1 + exp(-x))
 }
+
+
+# Largest |exported - SB3 predict| action difference an export accepts (float32 rounding of
+# the MLP; onnx_export and c_export check against it before anything is written).
+VERIFY_TOL = 1e-5
 
 
 class ExportError(ValueError):
@@ -209,6 +214,22 @@ def sb3_actions(agent, obs: np.ndarray) -> np.ndarray:
     x = obs if agent.normalizer is None else agent.normalizer(obs)
     actions, _ = agent.model.predict(x, deterministic=True)
     return np.asarray(actions, dtype=np.float32)
+
+
+def matched_actions(got: np.ndarray, expected: np.ndarray, what: str) -> float:
+    """Largest ``|got - expected|`` action difference (0 for no observations); ExportError
+    naming ``what`` (``"onnxruntime"``) above ``VERIFY_TOL``, so nothing is written."""
+    diff = float(np.max(np.abs(got - expected))) if len(expected) else 0.0
+    if not diff <= VERIFY_TOL:
+        raise ExportError(f"{what} differs from SB3 predict by {diff:.3g} > {VERIFY_TOL}")
+    return diff
+
+
+def check_out_parent(out: Path) -> None:
+    """Refuse an ``--out`` below a file: its nearest existing ancestor must be a directory."""
+    parent = next((p for p in out.absolute().parents if p.exists()), None)
+    if parent is not None and not parent.is_dir():
+        raise ExportError(f"--out {str(out)!r}: {str(parent)!r} is not a directory")
 
 
 def write_files(files: list[tuple[Path, bytes]], arg: str = "--out") -> None:

@@ -26,7 +26,9 @@ import numpy as np
 from quadgym.export.extract import (
     ExportError,
     check_gaussian_actor,
+    check_out_parent,
     load_policy,
+    matched_actions,
     quadgym_version,
     sb3_actions,
     verification_observations,
@@ -46,7 +48,6 @@ __all__ = [
 INPUT_NAME = "obs"
 OUTPUT_NAME = "actions"
 DEFAULT_OPSET = 17
-VERIFY_TOL = 1e-5
 
 
 @dataclass(frozen=True)
@@ -121,9 +122,7 @@ def _check_out(out: Path) -> None:
         raise ExportError(f"--out {str(out)!r}: must end in .onnx (the sidecar gets .json)")
     if out.is_dir():
         raise ExportError(f"--out {str(out)!r}: is a directory; name a file such as policy.onnx")
-    parent = next((p for p in out.absolute().parents if p.exists()), None)
-    if parent is not None and not parent.is_dir():
-        raise ExportError(f"--out {str(out)!r}: {str(parent)!r} is not a directory")
+    check_out_parent(out)
 
 
 def export_policy(
@@ -186,7 +185,4 @@ def _verify(blob: bytes, sidecar: dict[str, Any], obs: np.ndarray, expected: np.
         path.write_bytes(blob)
         sidecar_path(path).write_text(json.dumps(sidecar), encoding="utf-8")
         got = OnnxPolicy(path).act(obs)
-    diff = float(np.max(np.abs(got - expected))) if len(obs) else 0.0
-    if not diff <= VERIFY_TOL:
-        raise ExportError(f"onnxruntime differs from SB3 predict by {diff:.3g} > {VERIFY_TOL}")
-    return diff
+    return matched_actions(got, expected, "onnxruntime")
