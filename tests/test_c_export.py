@@ -10,9 +10,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from export_runs import edit_model, push_actions_out, rollout_observations, tiny_run
 
 from quadgym.cli.export import main
-from quadgym.envs import QuadVectorEnv
 from quadgym.evaluation import PPOAgent
 from quadgym.export import OnnxPolicy, export_policy, sidecar_path
 from quadgym.export.c_build import (
@@ -22,17 +22,7 @@ from quadgym.export.c_build import (
     host_actions,
 )
 from quadgym.export.c_export import export_c
-from quadgym.training import load_train_config, train
 
-TINY = [
-    "train.num_envs=4",
-    "ppo.n_steps=64",
-    "ppo.batch_size=64",
-    "ppo.n_epochs=2",
-    "train.checkpoint_freq=0",
-    "train.tensorboard=false",
-    "train.eval_episodes=4",
-]
 NO_ARM = shutil.which(ARM_GCC) is None or shutil.which("arm-none-eabi-size") is None
 ARM_REASON = (
     f"{ARM_GCC} / arm-none-eabi-size not installed (Debian: apt-get install gcc-arm-none-eabi)"
@@ -40,47 +30,20 @@ ARM_REASON = (
 MATH_H = {"tanhf", "expm1f", "expf", "erff"}  # what the generated code may call
 
 
-def tiny_run(out: Path, extra: list[str] = (), steps: int = 2048) -> Path:
-    """A run directory (model.zip, vecnormalize.pkl, config.yaml) as tests/test_export.py's."""
-    cfg = load_train_config(
-        "hover_ppo",
-        [*TINY, f"train.total_timesteps={steps}", f"train.eval_freq={steps // 2}", *extra],
-    )
-    train(cfg, run_dir=out, progress_bar=False, log=None)
-    return out
-
-
 @pytest.fixture(scope="module")
-def run_dir(tmp_path_factory) -> Path:
-    """The default hover policy (64x64 tanh), trained 2048 steps."""
-    return tiny_run(tmp_path_factory.mktemp("cexport") / "run")
-
-
-@pytest.fixture(scope="module")
-def exported(run_dir, tmp_path_factory) -> tuple[Path, Path, Path]:
-    """``(onnx file, C directory, host program)`` of ``run_dir``."""
+def exported(hover_run, tmp_path_factory) -> tuple[Path, Path, Path]:
+    """``(onnx file, C directory, host program)`` of ``hover_run``."""
     if shutil.which("cc") is None:
         pytest.skip("no host C compiler: cc is not on PATH")
     out = tmp_path_factory.mktemp("exported")
-    export_policy(run_dir, out / "onnx" / "policy.onnx", verify_samples=64)
-    export_c(run_dir, out / "c", verify_samples=64)
+    export_policy(hover_run, out / "onnx" / "policy.onnx", verify_samples=64)
+    export_c(hover_run, out / "c", verify_samples=64)
     return out / "onnx" / "policy.onnx", out / "c", build_host(out / "c", out / "host")
 
 
-def rollout_observations(agent: PPOAgent, n_envs: int = 100, steps: int = 10) -> np.ndarray:
-    """``n_envs * steps`` raw observations of the policy flying (autoreset on)."""
-    env = QuadVectorEnv(num_envs=n_envs, config=agent.task_config)
-    obs, _ = env.reset(seed=11)
-    out = []
-    for _ in range(steps):
-        out.append(obs)
-        obs, *_ = env.step(agent.act(obs, env))
-    return np.concatenate(out)
-
-
-def test_compiled_c_equals_onnxruntime_on_1000_rollout_observations(run_dir, exported):
+def test_compiled_c_equals_onnxruntime_on_1000_rollout_observations(hover_run, exported):
     onnx_path, _, host = exported
-    agent = PPOAgent.from_run(run_dir)
+    agent = PPOAgent.from_run(hover_run)
     obs = rollout_observations(agent)
     assert obs.shape == (1000, 26)
     got, expected = host_actions(host, obs), OnnxPolicy(onnx_path).act(obs)
@@ -102,18 +65,11 @@ def test_nan_observation_gives_nan_actions(exported):
     assert np.isfinite(got[0]).all() and np.isnan(got[1]).all()
 
 
-def test_action_clipping_is_in_the_c_code(run_dir, tmp_path):
+def test_action_clipping_is_in_the_c_code(hover_run, tmp_path):
     """Mean actions beyond [-1, 1]: the C function clips like SB3's predict."""
-    import torch
-    from stable_baselines3 import PPO
-
-    shutil.copytree(run_dir, tmp_path / "run")
-    model = PPO.load(str(tmp_path / "run" / "model.zip"), device="cpu")
-    with torch.no_grad():
-        model.policy.action_net.bias += torch.tensor([3.0, -3.0, 0.0, 0.0])
-    model.save(str(tmp_path / "run" / "model.zip"))
-    export_c(tmp_path / "run", tmp_path / "c", verify_samples=32)
-    agent = PPOAgent.from_run(tmp_path / "run")
+    run = edit_model(hover_run, push_actions_out, copy_to=tmp_path / "run")
+    export_c(run, tmp_path / "c", verify_samples=32)
+    agent = PPOAgent.from_run(run)
     obs = rollout_observations(agent, n_envs=20, steps=5)
     got = host_actions(build_host(tmp_path / "c", tmp_path / "host"), obs)
     expected, _ = agent.model.predict(agent.normalizer(obs), deterministic=True)
@@ -121,7 +77,7 @@ def test_action_clipping_is_in_the_c_code(run_dir, tmp_path):
     assert np.max(np.abs(got - expected)) <= 1e-5
 
 
-def test_sidecar_is_the_onnx_sidecar_and_the_header_its_contract(run_dir, exported):
+def test_sidecar_is_the_onnx_sidecar_and_the_header_its_contract(hover_run, exported):
     onnx_path, c_dir, _ = exported
     onnx_side = json.loads(sidecar_path(onnx_path).read_text())
     c_side = json.loads((c_dir / "policy.json").read_text())
@@ -178,18 +134,16 @@ def test_sidecar_is_the_onnx_sidecar_and_the_header_its_contract(run_dir, export
 )
 def test_every_config_activation_and_any_hidden_sizes(activation, arch, tmp_path):
     """Each activation quadgym configs allow, with output weights scaled so it shapes a(obs)."""
-    import torch
-    from stable_baselines3 import PPO
-
     run = tiny_run(
         tmp_path / "run",
         [f"ppo.policy_kwargs.activation_fn={activation}", f"ppo.policy_kwargs.net_arch={arch}"],
         steps=256,
     )
-    model = PPO.load(str(run / "model.zip"), device="cpu")
-    with torch.no_grad():
-        model.policy.action_net.weight *= 60.0  # ortho init gain 0.01: make the hidden layers count
-    model.save(str(run / "model.zip"))
+
+    def scale_output(model) -> None:  # ortho init gain 0.01: make the hidden layers count
+        model.policy.action_net.weight *= 60.0
+
+    edit_model(run, scale_output)
     export_policy(run, tmp_path / "p.onnx", verify_samples=32)
     result = export_c(run, tmp_path / "c", verify_samples=32)
     assert result.sidecar["network"]["activations"][:-1] == [activation] * (
@@ -202,15 +156,14 @@ def test_every_config_activation_and_any_hidden_sizes(activation, arch, tmp_path
     assert np.max(np.abs(got - expected)) <= 1e-5
 
 
-def test_unsupported_activation_is_one_line(run_dir, tmp_path, capsys):
+def test_unsupported_activation_is_one_line(hover_run, tmp_path, capsys):
     import torch
-    from stable_baselines3 import PPO
 
-    shutil.copytree(run_dir, tmp_path / "run")
-    model = PPO.load(str(tmp_path / "run" / "model.zip"), device="cpu")
-    model.policy_kwargs["activation_fn"] = torch.nn.Softsign  # rebuilt so by PPO.load
-    model.save(str(tmp_path / "run" / "model.zip"))
-    assert main([str(tmp_path / "run"), "--format", "c", "--out", str(tmp_path / "c")]) == 2
+    def softsign(model) -> None:  # rebuilt so by PPO.load
+        model.policy_kwargs["activation_fn"] = torch.nn.Softsign
+
+    run = edit_model(hover_run, softsign, copy_to=tmp_path / "run")
+    assert main([str(run), "--format", "c", "--out", str(tmp_path / "c")]) == 2
     err = capsys.readouterr().err.strip()
     assert err.splitlines() == [
         "quadgym-export: error: RUN: ppo.policy_kwargs.activation_fn: Softsign cannot be "
@@ -219,13 +172,9 @@ def test_unsupported_activation_is_one_line(run_dir, tmp_path, capsys):
     assert not (tmp_path / "c").exists()
 
 
-def test_cli_writes_the_three_files(run_dir, tmp_path, capsys):
-    assert (
-        main(
-            [str(run_dir), "--format", "c", "--out", str(tmp_path / "fw"), "--verify-samples", "32"]
-        )
-        == 0
-    )
+def test_cli_writes_the_three_files(hover_run, tmp_path, capsys):
+    out_dir = str(tmp_path / "fw")
+    assert main([str(hover_run), "--format", "c", "--out", out_dir, "--verify-samples", "32"]) == 0
     out = capsys.readouterr().out
     assert "6148 float32 parameters" in out and "matches SB3" in out
     assert sorted(p.name for p in (tmp_path / "fw").iterdir()) == [
@@ -250,8 +199,8 @@ def test_cli_writes_the_three_files(run_dir, tmp_path, capsys):
         (["--format", "c", "OUT=json-is-dir"], r"--out: '.*policy.json': cannot write"),
     ],
 )
-def test_cli_errors_exit_2_and_write_nothing(argv, message, run_dir, tmp_path, capsys):
-    run, out = str(run_dir), tmp_path / "out"
+def test_cli_errors_exit_2_and_write_nothing(argv, message, hover_run, tmp_path, capsys):
+    run, out = str(hover_run), tmp_path / "out"
     if "RUN=missing" in argv:
         run = str(tmp_path / "nowhere")
     if "OUT=policy.onnx" in argv:

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import onnx
 import pytest
+from export_runs import edit_model, push_actions_out, rollout_observations
 
 from quadgym.cli.export import main
 from quadgym.envs import QuadVectorEnv, load_task_config
@@ -38,47 +39,14 @@ assert not any(m.split(".")[0] in ("torch", "stable_baselines3") for m in sys.mo
 
 
 @pytest.fixture(scope="module")
-def run_dir(tmp_path_factory) -> Path:
-    """A tiny trained run (2048 steps) with model.zip, vecnormalize.pkl, config.yaml, best/."""
-    cfg = load_train_config(
-        "hover_ppo",
-        [
-            "train.num_envs=4",
-            "ppo.n_steps=64",
-            "ppo.batch_size=64",
-            "ppo.n_epochs=2",
-            "train.total_timesteps=2048",
-            "train.eval_freq=1024",
-            "train.eval_episodes=4",
-            "train.checkpoint_freq=0",
-            "train.tensorboard=false",
-        ],
-    )
-    out = tmp_path_factory.mktemp("export") / "run"
-    train(cfg, run_dir=out, progress_bar=False, log=None)
-    return out
-
-
-@pytest.fixture(scope="module")
-def exported(run_dir, tmp_path_factory) -> Path:
+def exported(hover_run, tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("onnx") / "policy.onnx"
-    export_policy(run_dir, path)
+    export_policy(hover_run, path)
     return path
 
 
-def rollout_observations(agent: PPOAgent, n_envs: int = 100, steps: int = 10) -> np.ndarray:
-    """``n_envs * steps`` raw observations of the policy flying (autoreset on)."""
-    env = QuadVectorEnv(num_envs=n_envs, config=agent.task_config)
-    obs, _ = env.reset(seed=11)
-    out = []
-    for _ in range(steps):
-        out.append(obs)
-        obs, *_ = env.step(agent.act(obs, env))
-    return np.concatenate(out)
-
-
-def test_onnx_equals_sb3_predict_on_1000_rollout_observations(run_dir, exported):
-    agent = PPOAgent.from_run(run_dir)
+def test_onnx_equals_sb3_predict_on_1000_rollout_observations(hover_run, exported):
+    agent = PPOAgent.from_run(hover_run)
     obs = rollout_observations(agent)
     assert obs.shape == (1000, 26)
     expected, _ = agent.model.predict(agent.normalizer(obs), deterministic=True)
@@ -92,20 +60,13 @@ def test_onnx_equals_sb3_predict_on_1000_rollout_observations(run_dir, exported)
     np.testing.assert_array_equal(single, got[0])
 
 
-def test_action_clipping_is_in_the_graph(run_dir, tmp_path):
+def test_action_clipping_is_in_the_graph(hover_run, tmp_path):
     """A policy whose mean actions leave [-1, 1]: the graph clips like SB3's predict."""
-    import shutil
-
     import torch
-    from stable_baselines3 import PPO
 
-    shutil.copytree(run_dir, tmp_path / "run")
-    model = PPO.load(str(tmp_path / "run" / "model.zip"), device="cpu")
-    with torch.no_grad():
-        model.policy.action_net.bias += torch.tensor([3.0, -3.0, 0.0, 0.0])
-    model.save(str(tmp_path / "run" / "model.zip"))
-    export_policy(tmp_path / "run", tmp_path / "p.onnx", verify_samples=64)
-    agent = PPOAgent.from_run(tmp_path / "run")
+    run = edit_model(hover_run, push_actions_out, copy_to=tmp_path / "run")
+    export_policy(run, tmp_path / "p.onnx", verify_samples=64)
+    agent = PPOAgent.from_run(run)
     obs = rollout_observations(agent, n_envs=20, steps=5)
     expected, _ = agent.model.predict(agent.normalizer(obs), deterministic=True)
     got = OnnxPolicy(tmp_path / "p.onnx").act(obs)
@@ -117,7 +78,7 @@ def test_action_clipping_is_in_the_graph(run_dir, tmp_path):
     assert np.max(np.abs(got - expected)) <= 1e-5
 
 
-def test_graph_and_sidecar_describe_the_policy(run_dir, exported):
+def test_graph_and_sidecar_describe_the_policy(hover_run, exported):
     model = onnx.load(str(exported))
     onnx.checker.check_model(model, full_check=True)
     (inp,), (out,) = model.graph.input, model.graph.output
@@ -126,13 +87,13 @@ def test_graph_and_sidecar_describe_the_policy(run_dir, exported):
     assert inp.type.tensor_type.shape.dim[1].dim_value == 26
 
     side = json.loads(sidecar_path(exported).read_text())
-    agent = PPOAgent.from_run(run_dir)
+    agent = PPOAgent.from_run(hover_run)
     env = QuadVectorEnv(1, config=agent.task_config)
     assert side["observation"]["names"] == env.observation_names
     assert side["input"] == {"name": "obs", "shape": ["batch", 26], "dtype": "float32"}
     assert side["control_hz"] == env.cfg.control_hz == 50.0
     assert side["quadgym_version"] == __import__("quadgym").__version__
-    norm = ObsNormalizer.from_pickle(run_dir / "vecnormalize.pkl")
+    norm = ObsNormalizer.from_pickle(hover_run / "vecnormalize.pkl")
     np.testing.assert_array_equal(side["normalization"]["mean"], norm.mean)
     np.testing.assert_array_equal(side["normalization"]["var"], norm.var)
     assert side["normalization"]["epsilon"] == norm.epsilon
@@ -149,7 +110,7 @@ def test_graph_and_sidecar_describe_the_policy(run_dir, exported):
     assert load_task_config(config=side["env_config"]) == env.cfg
 
 
-def test_onnx_flies_like_sb3_without_torch_or_sb3(run_dir, exported, tmp_path):
+def test_onnx_flies_like_sb3_without_torch_or_sb3(hover_run, exported, tmp_path):
     """examples/fly_onnx.py in a subprocess where importing torch or SB3 raises ImportError."""
     out = tmp_path / "fly.npz"
     cmd = [
@@ -172,7 +133,7 @@ def test_onnx_flies_like_sb3_without_torch_or_sb3(run_dir, exported, tmp_path):
     assert "success" in proc.stdout
     onnx_run = np.load(out)
 
-    agent = PPOAgent.from_run(run_dir)
+    agent = PPOAgent.from_run(hover_run)
     cfg = load_task_config(
         config=agent.run_config["env"], episode_s=1.5, termination={"success_radius_m": 1.2}
     )
@@ -187,8 +148,8 @@ def test_onnx_flies_like_sb3_without_torch_or_sb3(run_dir, exported, tmp_path):
     assert np.max(np.abs(onnx_run["actions"] - ref.actions)[mask]) <= 1e-5
 
 
-def test_onnx_policy_is_an_agent_for_rollout(exported, run_dir):
-    agent = PPOAgent.from_run(run_dir)
+def test_onnx_policy_is_an_agent_for_rollout(exported, hover_run):
+    agent = PPOAgent.from_run(hover_run)
     cfg = load_task_config(config=agent.run_config["env"], episode_s=0.5)
     a, b = rollout(agent, cfg, 8, seed=1), rollout(OnnxPolicy(exported), cfg, 8, seed=1)
     np.testing.assert_allclose(a.position, b.position, atol=1e-6)
@@ -219,17 +180,17 @@ def test_onnx_policy_rejects_bad_input(exported, tmp_path):
         OnnxPolicy(lone)
 
 
-def test_cli_best_and_module_dispatch(run_dir, tmp_path, capsys):
+def test_cli_best_and_module_dispatch(hover_run, tmp_path, capsys):
     from quadgym.__main__ import main as module_main
 
     out = tmp_path / "deploy" / "best.onnx"
-    assert main([str(run_dir), "--best", "--out", str(out), "--verify-samples", "64"]) == 0
+    assert main([str(hover_run), "--best", "--out", str(out), "--verify-samples", "64"]) == 0
     assert "onnxruntime matches SB3" in capsys.readouterr().out
     side = json.loads((tmp_path / "deploy" / "best.json").read_text())
     assert side["source"]["best"] is True
     assert side["source"]["model"].endswith("best_model.zip")
     out2 = tmp_path / "m.onnx"
-    assert module_main(["export", str(run_dir), "--out", str(out2), "--quiet"]) == 0
+    assert module_main(["export", str(hover_run), "--out", str(out2), "--quiet"]) == 0
     assert OnnxPolicy(out2).act(np.zeros(26)).shape == (4,)
 
 
@@ -245,20 +206,20 @@ def test_cli_best_and_module_dispatch(run_dir, tmp_path, capsys):
         ("out_unwritable", "--out: '/proc/quadgym-policy.onnx': cannot write"),
     ],
 )
-def test_cli_errors_exit_2_and_write_nothing(case, message, run_dir, tmp_path, capsys):
+def test_cli_errors_exit_2_and_write_nothing(case, message, hover_run, tmp_path, capsys):
     import shutil
 
-    run, out, extra = str(run_dir), tmp_path / "out" / "policy.onnx", []
+    run, out, extra = str(hover_run), tmp_path / "out" / "policy.onnx", []
     if case == "no_model":
         (tmp_path / "empty").mkdir()
         run = str(tmp_path / "empty")
     elif case == "no_best":
-        shutil.copytree(run_dir, tmp_path / "nobest", ignore=shutil.ignore_patterns("best"))
+        shutil.copytree(hover_run, tmp_path / "nobest", ignore=shutil.ignore_patterns("best"))
         run, extra = str(tmp_path / "nobest"), ["--best"]
     elif case == "missing_run":
         run = str(tmp_path / "nowhere")
     elif case == "no_config":
-        shutil.copytree(run_dir, tmp_path / "nocfg", ignore=shutil.ignore_patterns("config*"))
+        shutil.copytree(hover_run, tmp_path / "nocfg", ignore=shutil.ignore_patterns("config*"))
         run = str(tmp_path / "nocfg")
     elif case == "out_parent_is_file":
         (tmp_path / "out").write_text("a file, not a directory")
