@@ -254,6 +254,16 @@ class _OuterLoopAction(_SubstepLoop):
         integral = np.concatenate([rate_i, outer]) if outer is not None else rate_i
         return cmd, integral
 
+    def _attitude_rates(self, r_des, rot, a3):
+        """Body-rate set point ``(N, 3)``: the attitude P loop on the roll/pitch error of ``R``
+        ``rot`` to ``r_des`` (both ``(N, 3, 3)``) plus the heading rotation at the yaw rate
+        ``a3 * max_yaw_rate_rad_s`` (:mod:`quadgym.dynamics.attitude_control`)."""
+        o = self.outer
+        err = ac.attitude_error(r_des, rot)
+        rates = ac.yaw_rate_feedforward(rot, a3 * o.max_yaw_rate_rad_s)
+        rates[:, :2] -= np.asarray(o.attitude_p_1_s) * err[:, :2]
+        return rates
+
     def command(self, a: np.ndarray) -> np.ndarray:
         """Rotor commands ``(4, N)`` of the first substep from rest at hover (inspection only)."""
         x = np.zeros((S.STATE_DIM, a.shape[1]))
@@ -301,9 +311,7 @@ class AttitudeAction(_OuterLoopAction):
         euler = x[S.EULER].T
         rot = ac.rotation_matrices(euler)
         wanted = np.stack([a[1] * o.max_tilt_rad, a[2] * o.max_tilt_rad, euler[:, 2]], axis=1)
-        err = ac.attitude_error(ac.rotation_matrices(wanted), rot)
-        rates = ac.yaw_rate_feedforward(rot, a[3] * o.max_yaw_rate_rad_s)
-        rates[:, :2] -= np.asarray(o.attitude_p_1_s) * err[:, :2]
+        rates = self._attitude_rates(ac.rotation_matrices(wanted), rot, a[3])
         return self.hover_thrust * (1.0 + a[0]), rates.T, None
 
     def action(self, omega_cmd: np.ndarray) -> np.ndarray:
@@ -349,9 +357,7 @@ class VelocityAction(_OuterLoopAction):
             acc, self.params, o.max_tilt_rad, o.min_thrust_fraction
         )
         axis = force / np.linalg.norm(force, axis=1, keepdims=True)
-        err = ac.attitude_error(ac.desired_rotation(axis, euler[:, 2]), rot)
-        rates = ac.yaw_rate_feedforward(rot, a[3] * o.max_yaw_rate_rad_s)
-        rates[:, :2] -= np.asarray(o.attitude_p_1_s) * err[:, :2]
+        rates = self._attitude_rates(ac.desired_rotation(axis, euler[:, 2]), rot, a[3])
         flags = (tilt, floor, np.zeros(len(force)))  # the rate loop reports no thrust cut
         acc_i = ac.velocity_integral_step(
             acc_i.T, e_vel, self.h, o.velocity_i_1_s2, o.velocity_integral_limit_m_s2, force, flags
