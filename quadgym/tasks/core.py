@@ -103,6 +103,33 @@ def physics_step(dynamics, x: np.ndarray, cmd, d, coeffs) -> tuple[np.ndarray, n
     return x, nonfinite
 
 
+def fly_substeps(task, s, a, disturbance=None):
+    """A control step's physics substeps one by one, recording the positions they pass.
+
+    ``task`` (a fleet or a race: tasks whose contacts are swept over each substep) gives its
+    ``action_latency``, action mode (``actions``, ``inner_loop``: its rate loop runs every
+    substep), ``substeps`` and one-substep ``substep_dynamics``; ``disturbance(x)`` (default:
+    the step's ``s.disturbance``) the body disturbance at each substep's state. Returns
+    ``(x, nonfinite, rate-loop integral, action queue, positions (substeps + 1, 3, N) m)``.
+    """
+    applied, queue = a, s.action_queue
+    if task.action_latency is not None:
+        applied, queue = task.action_latency.apply(s, a)
+    x, integral, nonfinite = s.x, s.rate_integral, None
+    cmd = None if task.inner_loop else task.actions.command(applied)
+    path = np.empty((task.substeps + 1, 3, x.shape[1]))
+    path[0] = x[S.POSITION]
+    for i in range(task.substeps):
+        d = s.disturbance if disturbance is None else disturbance(x)
+        if task.inner_loop:
+            cmd, integral = task.actions.substep_command(applied, x, integral)
+        x, bad = physics_step(task.substep_dynamics, x, cmd, d, s.coeffs)
+        if bad is not None:
+            nonfinite = bad if nonfinite is None else nonfinite | bad
+        path[i + 1] = x[S.POSITION]
+    return x, nonfinite, integral, queue, path
+
+
 def sample_start(rng, n: int, home: np.ndarray, init, params: QuadrotorParams) -> np.ndarray:
     """``(16, n)`` uniform start around ``home`` (3, 1); rotors at hover speed."""
     X = np.empty((S.STATE_DIM, n))

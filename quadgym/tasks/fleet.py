@@ -41,7 +41,7 @@ from quadgym.fleet.formations import FleetConfig
 from quadgym.fleet.neighbours import nearest_neighbours
 from quadgym.tasks.base import FLYING, Task
 from quadgym.tasks.config import TaskConfig
-from quadgym.tasks.core import physics_step, rotation_rows
+from quadgym.tasks.core import fly_substeps, rotation_rows
 from quadgym.tasks.observation import ObservationLayout, ObsTerm
 from quadgym.tasks.state import TaskState
 
@@ -159,21 +159,9 @@ class FleetTask(Task):
     # ------------------------------------------------------------ physics of the fleet
     def _actuate(self, s: TaskState, a):
         """The substeps one by one: downwash before each, contacts swept over each."""
-        applied, queue = a, s.action_queue
-        if self.action_latency is not None:
-            applied, queue = self.action_latency.apply(s, a)
-        x, integral, nonfinite = s.x, s.rate_integral, None
-        cmd = None if self.inner_loop else self.actions.command(applied)
-        path = np.empty((self.substeps + 1, 3, x.shape[1]))
-        path[0] = x[S.POSITION]
-        for i in range(self.substeps):
-            d = self._disturbance(x, s.disturbance, s.coeffs)
-            if self.inner_loop:
-                cmd, integral = self.actions.substep_command(applied, x, integral)
-            x, bad = physics_step(self.substep_dynamics, x, cmd, d, s.coeffs)
-            if bad is not None:
-                nonfinite = bad if nonfinite is None else nonfinite | bad
-            path[i + 1] = x[S.POSITION]
+        x, nonfinite, integral, queue, path = fly_substeps(
+            self, s, a, lambda x: self._disturbance(x, s.disturbance, s.coeffs)
+        )
         return x, nonfinite, integral, queue, self._contacts(s, path)
 
     def _disturbance(self, x: np.ndarray, d_wind, coeffs):

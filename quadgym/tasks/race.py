@@ -59,7 +59,7 @@ from quadgym.geometry import (
 from quadgym.geometry.batch import GT
 from quadgym.tasks.base import COMPLETED, FLYING, Task
 from quadgym.tasks.config import TaskConfig
-from quadgym.tasks.core import norm3, physics_step
+from quadgym.tasks.core import fly_substeps, norm3
 from quadgym.tasks.observation import ObservationLayout, ObsTerm
 from quadgym.tasks.race_config import RaceConfig, RaceRewardConfig, RaceTaskConfig
 from quadgym.tasks.race_events import (
@@ -202,20 +202,8 @@ class RaceTask(Task):
     # ------------------------------------------------------------ physics and events
     def _actuate(self, s: TaskState, a):
         """The substeps one by one (the fleet's loop); gates and contacts on their stack."""
-        applied, queue = a, s.action_queue
-        if self.action_latency is not None:
-            applied, queue = self.action_latency.apply(s, a)
-        x, integral, nonfinite = s.x, s.rate_integral, None
-        cmd = None if self.inner_loop else self.actions.command(applied)
-        path = np.empty((self.substeps + 1, x.shape[1], 3))
-        path[0] = x[S.POSITION].T
-        for i in range(self.substeps):
-            if self.inner_loop:
-                cmd, integral = self.actions.substep_command(applied, x, integral)
-            x, bad = physics_step(self.substep_dynamics, x, cmd, s.disturbance, s.coeffs)
-            if bad is not None:
-                nonfinite = bad if nonfinite is None else nonfinite | bad
-            path[i + 1] = x[S.POSITION].T
+        x, nonfinite, integral, queue, path = fly_substeps(self, s, a)
+        path = np.ascontiguousarray(path.transpose(0, 2, 1))  # (S + 1, N, 3), as geometry reads
         f = s.task_fields
         clock = (s.steps, self.dt, self.dt / self.substeps)
         batch, grid = self.tracks(f), self.world.grid
