@@ -13,7 +13,6 @@ the shared reference workload is on this machine, its time (wall targets scale w
 from __future__ import annotations
 
 import argparse
-import shutil
 import statistics
 import sys
 import tempfile
@@ -28,16 +27,7 @@ from quadgym.evaluation.baselines import make_controller_agents
 from quadgym.evaluation.metrics import evaluate_trajectories
 from quadgym.evaluation.report import cell_episodes, write_report
 from quadgym.evaluation.rollout import compare
-
-FLAGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
+from quadgym.report.browser import find_chromium, launch
 
 
 def build(out: Path, episodes: int = 5) -> Path:
@@ -65,10 +55,9 @@ def load_times(path: Path, loads: int) -> list[float]:
     """Seconds from navigation start to the viewer's ready, one per fresh page."""
     from playwright.sync_api import sync_playwright
 
-    chromium = shutil.which("chromium")
     times = []
     with sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=chromium, args=FLAGS)
+        browser = launch(pw)
         for _ in range(loads):
             page = browser.new_page(viewport={"width": 1280, "height": 900})
             errors = []
@@ -103,7 +92,7 @@ def screenshots(out_dir: Path) -> None:
 
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp, sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path=shutil.which("chromium"), args=FLAGS)
+        browser = launch(pw)
         for task, (args, when) in SHOTS.items():
             ev = Path(tmp) / task
             argv = ["--task", task, *args, "--episodes", "3", "--html", "3", "--no-plots"]
@@ -133,7 +122,7 @@ def main() -> int:
         print(f"built {path.name} in {time.perf_counter() - t0:.1f} s (rollouts included)")
         size = path.stat().st_size
         print(f"report size: {size / 1e6:.2f} MB (target <= 5 MB)")
-        if shutil.which("chromium") is None:
+        if find_chromium() is None:
             print("load time: skipped (no chromium; apt-get install chromium)")
         else:
             times = load_times(path, args.loads)

@@ -1,12 +1,15 @@
-"""Fixtures shared by test files: ``browser``, headless Chromium for the report tests, and
-the SIGINT disposition every test starts from."""
+"""Fixtures shared by test files: ``browser``, headless Chromium for the report tests,
+``hover_run``, the tiny trained run the export tests export, and the SIGINT disposition every
+test starts from."""
 
 from __future__ import annotations
 
 import signal
 
 import pytest
-from report_browser import CHROMIUM, FLAGS
+from report_browser import CHROMIUM
+
+from quadgym.report.browser import launch
 
 
 @pytest.fixture(scope="module")
@@ -16,9 +19,18 @@ def browser():
         pytest.skip("chromium is not installed (apt-get install chromium; scripts/run.sh does it)")
     sync_api = pytest.importorskip("playwright.sync_api", reason="pip install playwright")
     with sync_api.sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=CHROMIUM, args=FLAGS)
+        b = launch(pw, CHROMIUM)
         yield b
         b.close()
+
+
+@pytest.fixture(scope="session")
+def hover_run(tmp_path_factory):
+    """The default hover policy (64x64 tanh) trained 2048 steps (export_runs.tiny_run): a run
+    directory with model.zip, vecnormalize.pkl, config.yaml and best/. Tests copy it to edit."""
+    from export_runs import tiny_run
+
+    return tiny_run(tmp_path_factory.mktemp("export") / "run")
 
 
 @pytest.fixture(autouse=True)

@@ -7,21 +7,13 @@ from __future__ import annotations
 import base64
 import gzip
 import re
-import shutil
 from pathlib import Path
 
 import numpy as np
 
-CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
-FLAGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-]
+from quadgym.report.browser import find_chromium
+
+CHROMIUM = find_chromium()
 
 
 def ned_to_enu(p) -> np.ndarray:
