@@ -8,6 +8,7 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
+from setups import CALM
 
 from quadgym.config import ConfigError
 from quadgym.dynamics import QuadrotorDynamics
@@ -19,13 +20,6 @@ from quadgym.tasks.config import load_task_config
 from quadgym.tasks.core import physics_step
 from quadgym.tasks.state import scatter
 
-CALM = {
-    "position_m": 0.0,
-    "attitude_rad": 0.0,
-    "yaw_rad": 0.0,
-    "velocity_m_s": 0.0,
-    "body_rate_rad_s": 0.0,
-}
 CTBR = {"action_mode": "ctbr", "physics_substeps": 4}
 
 

@@ -11,6 +11,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode
+from setups import CALM
 
 from quadgym.config import ConfigError
 from quadgym.controllers.lqr import LQRController
@@ -20,13 +21,6 @@ from quadgym.envs.sb3 import SB3VecEnv
 from quadgym.tasks import task_classes
 
 # Start exactly at rest on the target: zero action then holds hover forever (rotors at hover).
-CALM = {
-    "position_m": 0.0,
-    "attitude_rad": 0.0,
-    "yaw_rad": 0.0,
-    "velocity_m_s": 0.0,
-    "body_rate_rad_s": 0.0,
-}
 # Every source of randomness on at once (start, wind, gusts, IMU noise, parameters).
 NOISY = {
     "wind": {"enabled": True},
@@ -610,15 +604,8 @@ def test_plant_differs_from_interface_vehicle():
     """``plant=`` changes the simulated physics only; the action/observation scale stays nominal."""
     nominal = QuadEnv().vector_env.params
     heavy = nominal.replace(mass_kg=1.3 * nominal.mass_kg)
-    zero_init = {
-        "position_m": 0.0,
-        "attitude_rad": 0.0,
-        "yaw_rad": 0.0,
-        "velocity_m_s": 0.0,
-        "body_rate_rad_s": 0.0,
-    }
     envs = {
-        name: QuadVectorEnv(2, plant=plant, init=zero_init, randomization={"mass": 0.1})
+        name: QuadVectorEnv(2, plant=plant, init=CALM, randomization={"mass": 0.1})
         for name, plant in (("nominal", None), ("heavy", heavy))
     }
     obs = {}

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from setups import tiny_train_args
 
 from quadgym.config import to_dict
 from quadgym.dynamics import QuadrotorParams
@@ -19,17 +20,9 @@ from quadgym.runs.provenance import saved_config
 
 BIN = Path(sys.executable).parent
 TINY = [
-    "--set",
-    "train.num_envs=4",
-    "ppo.n_steps=32",
-    "ppo.batch_size=32",
-    "ppo.n_epochs=1",
-    "train.eval_episodes=4",
-    "train.eval_freq=0",
-    "train.checkpoint_freq=0",
-    "env.episode_s=0.5",
-    "ppo.policy_kwargs.net_arch=[8]",
-    "env.vehicle=heavy.yaml",
+    *tiny_train_args(
+        {"train.eval_freq": 0, "train.checkpoint_freq": 0, "env.vehicle": "heavy.yaml"}
+    ),
     "--no-progress",
     "--quiet",
 ]

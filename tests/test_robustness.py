@@ -8,6 +8,7 @@ import dataclasses
 import numpy as np
 import pytest
 from fused_step import array_kernel_only, task_dynamics
+from setups import CALM
 
 from quadgym.config import ConfigError
 from quadgym.disturbances import dryden
@@ -288,16 +289,9 @@ def test_conditional_error_integral_sums_only_inside_the_radius():
 def test_accelerometer_term_reads_the_wind_force_and_the_thrust_per_mass():
     # Level, at rest, rotors at hover speed, a steady 3 m/s wind: the reading is minus the
     # non-gravitational force per mass, body frame: -k v_air / m in x, y and +g in z.
-    still = {
-        "position_m": 0.0,
-        "attitude_rad": 0.0,
-        "yaw_rad": 0.0,
-        "velocity_m_s": 0.0,
-        "body_rate_rad_s": 0.0,
-    }
     env = QuadVectorEnv(
         3,
-        init=still,
+        init=CALM,
         observation={"accelerometer": True},
         wind={"enabled": True, "mean_speed_m_s": 3.0, "gust_std_m_s": 0.0},
         randomization={"mass": 0.3},

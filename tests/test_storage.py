@@ -15,20 +15,13 @@ import sys
 from pathlib import Path
 
 import pytest
+from setups import tiny_train_args
 
 BIN = Path(sys.executable).parent
 TINY = [
-    "--set",
-    "train.num_envs=4",
-    "ppo.n_steps=32",
-    "ppo.batch_size=32",
-    "ppo.n_epochs=1",
-    "train.eval_episodes=4",
-    "train.eval_freq=128",
-    "train.checkpoint_freq=256",
-    "env.episode_s=0.5",
-    "ppo.policy_kwargs.net_arch=[8]",
-    "train.tensorboard=false",
+    *tiny_train_args(
+        {"train.eval_freq": 128, "train.checkpoint_freq": 256, "train.tensorboard": "false"}
+    ),
     "--no-progress",
 ]
 

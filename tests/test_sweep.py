@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from setups import RUN_FILES
 
 from quadgym.cli.sweep import main
 from quadgym.config import ConfigError
@@ -38,15 +39,6 @@ TINY = {
     "env.episode_s": 1.0,
     "ppo.policy_kwargs.net_arch": [16],
 }
-CONTRACT = [
-    "config.yaml",
-    "model.zip",
-    "vecnormalize.pkl",
-    "checkpoints",
-    "tb",
-    "best/best_model.zip",
-    "summary.json",
-]
 
 
 def write_sweep(path: Path, total: int, **keys) -> Path:
@@ -232,7 +224,7 @@ def test_grid_trials_are_evaluable_run_dirs(grid_sweep):
 
     for name in trials:
         run = sweep_dir / "trials" / name
-        for f in CONTRACT:
+        for f in RUN_FILES:
             assert (run / f).exists(), f"{name}/{f}"
         cfg = load_train_config(run / "config.yaml")
         assert cfg.env.randomization.mass == (0.0 if name.startswith("p0") else 0.2)

@@ -9,19 +9,12 @@ import warnings
 import numpy as np
 import pytest
 from fused_step import check_fused_step
+from setups import CALM
 
 from quadgym.controllers.lqr import LQRController
 from quadgym.dynamics import state as S
 from quadgym.envs import QuadEnv, QuadVectorEnv
 from quadgym.tasks.core import quaternion_to_rotation
-
-CALM = {
-    "position_m": 0.0,
-    "attitude_rad": 0.0,
-    "yaw_rad": 0.0,
-    "velocity_m_s": 0.0,
-    "body_rate_rad_s": 0.0,
-}
 
 
 def run_until_done(env: QuadEnv, action, max_steps: int = 1000):

@@ -14,6 +14,7 @@ from pathlib import Path
 import gymnasium as gym
 import pytest
 import yaml
+from setups import RUN_FILES
 
 import quadgym  # registers the env ids
 from quadgym.__main__ import main as module_main
@@ -55,17 +56,6 @@ TINY = [
     "--no-progress",
 ]
 TINY_SETS = [v for k, v in itertools.pairwise(TINY) if k == "--set"]
-CONTRACT = [
-    "config.yaml",
-    "model.zip",
-    "vecnormalize.pkl",
-    "checkpoints",
-    "tb",
-    "best/best_model.zip",
-    "best/vecnormalize.pkl",
-    "summary.json",
-    "evaluations.json",
-]
 
 
 @pytest.fixture(scope="module")
@@ -78,7 +68,7 @@ def first_run(tmp_path_factory) -> Path:
 
 def test_run_dir_holds_the_contract_files(first_run):
     assert re.fullmatch(r"hover__ppo__3__\d{8}-\d{6}", first_run.name)
-    for name in CONTRACT:
+    for name in RUN_FILES:
         assert (first_run / name).exists(), name
     ckpts = sorted(p.name for p in (first_run / "checkpoints").iterdir())
     assert "rl_model_128_steps.zip" in ckpts and "rl_model_vecnormalize_128_steps.pkl" in ckpts
