@@ -3,12 +3,18 @@
 # Seconds (Eschmann et al. 2023) trained with: motor time constant and gain, one control step
 # of random actuation delay, and the recent rotor commands in the observation.
 # benchmarks/bench_train_crazyflie.py measures the wall time to >= 95 % success with a median
-# final error <= 2 cm over seeds 0-4. Sections as in hover_ppo.yaml.
+# final error <= 2 cm over seeds 0-4. Sections as in hover_ppo.yaml. Measured figures below:
+# seed 0, bench_train_hover.py --config hover_crazyflie_ppo --eval-every 50000/100000, machine
+# loaded (reference workload 2.2-2.7 s; docs/results.md "Crazyflie hover").
 env:
   task: hover
   vehicle: crazyflie2
   action_mode: rotor
   episode_s: 5.0
+  # Start spread (uniform per component) kept: as hard as L2F's in another way (L2F,
+  # include/learning_to_fly/simulator/parameters/init/default.h: +-0.2 m, up to 90 deg,
+  # 1 m/s, 1 rad/s); the farthest start is 0.87 m, which the vehicle flies in < 2 s of the 5 s
+  # (500 steps at 100 Hz, L2F's ENVIRONMENT_STEP_LIMIT 500). Success: < 10 cm at 5 s.
   init:
     position_m: 0.5
     attitude_rad: 0.3
@@ -17,6 +23,12 @@ env:
     body_rate_rad_s: 0.5
   observation:
     history_steps: 4            # what identifies the motor lag and the delay
+  # 2 m instead of the task's 5 m: the step reward alive - position * |e| turns negative beyond
+  # 2 m, so with 5 m a policy that drifts earns less than one that crashes at once and early
+  # PPO learned to crash (seed 0: 0 % / 2.1 m median at 600k steps, 39 % / 12 cm at 1.0M;
+  # with 2 m: 11 % / 17 cm at 600k). Out of bounds is a crash (-10). L2F ends at 0.6 m
+  # (termination/default.h fast_learning), too close for this 0.87 m start box.
+  termination: {max_distance_m: 2.0}
   randomization:
     tau_motor: [0.5, 2.0]       # x the identified time constant
     motor_gain: 0.05
@@ -36,6 +48,11 @@ ppo:
   policy_kwargs:
     net_arch: [64, 64]
     activation_fn: tanh
+    # std 0.37 of the +/-1 rotor range, i.e. +/-280 rad/s around the 1516 rad/s hover command
+    # (a = +/-1 is 0.25 .. 2.25 x hover thrust per rotor): zero-mean noise of that size flips
+    # the Crazyflie in ~0.5 s (mean episode 50 steps; 84 with std 0.135, 199 without noise),
+    # ~4x what it does to the iron drone. Still the best tried: -1.6 learned no faster
+    # (11 % / 18 cm at 600k steps), -2.0 and -2.5 slower (0 % / 2 m at 400-600k).
     log_std_init: -1.0
 train:
   num_envs: 128
