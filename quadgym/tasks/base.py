@@ -24,6 +24,7 @@ import numpy as np
 
 from quadgym.dynamics import QuadrotorDynamics, QuadrotorParams
 from quadgym.dynamics import state as S
+from quadgym.dynamics.frames import frame_rows
 from quadgym.layers.imu import ImuLayer
 from quadgym.layers.latency import ActionLatency, ObservationLatency
 from quadgym.layers.memory import ErrorIntegral, History
@@ -38,7 +39,6 @@ from quadgym.tasks.core import (
     physics_step,
     rotation_rows,
     sample_start,
-    velocity_world,
 )
 from quadgym.tasks.observation import ObservationLayout, ObsInputs, observation_entries
 from quadgym.tasks.rewards import StepReward
@@ -298,11 +298,10 @@ class Task:
         x, nonfinite = physics_step(self.dynamics, s.x, cmd, s.disturbance, s.coeffs)
         return x, nonfinite, s.rate_integral, queue, {}
 
-    def kinematics(self, x: np.ndarray) -> tuple[tuple, list]:
-        """``(the 9 entries of R, the 3 of the world velocity)``, ``(N,)`` rows, of states
-        ``x``: computed once per step and handed to every function of it."""
-        rot = rotation_rows(x[S.EULER])
-        return rot, velocity_world(x, rot, self.simplified)
+    def kinematics(self, x: np.ndarray) -> tuple:
+        """``(the 9 entries of R, the 3 of the world velocity)``, blocks of ``(N,)`` rows, of
+        states ``x``: computed once per step and handed to every function of it."""
+        return frame_rows(x, self.simplified)
 
     def _advance(self, s: TaskState, a, rng):
         """(next state, rotation entries, world velocity) of one step."""

@@ -13,14 +13,11 @@ import numpy as np
 
 from quadgym.dynamics import QuadrotorParams
 from quadgym.dynamics import state as S
-from quadgym.dynamics.model import rotation_terms
 
-
-def rotation_rows(euler) -> tuple:
-    """Body-to-world R = Rz(psi) Ry(theta) Rx(phi) (docs/model.md "Frames") of the Euler angles
-    ``euler`` ``(3, ...)``: its 9 row-major entries, each shaped like one angle."""
-    sin, cos = np.sin(euler), np.cos(euler)
-    return rotation_terms(sin[0], cos[0], sin[1], cos[1], sin[2], cos[2])
+# R and the world velocity live with the physics (dynamics/frames.py, with its N = 1 path);
+# the task code imports them from here.
+from quadgym.dynamics.frames import rotation_rows as rotation_rows
+from quadgym.dynamics.frames import velocity_world as velocity_world
 
 
 def quaternion_from_euler(phi, theta, psi) -> tuple:
@@ -53,18 +50,6 @@ def quaternion_to_rotation(q0, q1, q2, q3) -> tuple:
         2 * (q2 * q3 + q0 * q1),
         1 - 2 * (q1 * q1 + q2 * q2),
     )
-
-
-def velocity_world(x: np.ndarray, rot, simplified: bool) -> list:
-    """World-frame (NED) velocity, 3 components: ``R [u v w]``, or the state (simplified)."""
-    u, v, w = x[S.U], x[S.V], x[S.W]
-    if simplified:
-        return [u, v, w]
-    return [
-        rot[0] * u + rot[1] * v + rot[2] * w,
-        rot[3] * u + rot[4] * v + rot[5] * w,
-        rot[6] * u + rot[7] * v + rot[8] * w,
-    ]
 
 
 def norm3(v):
