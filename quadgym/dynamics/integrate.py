@@ -170,6 +170,22 @@ class QuadrotorDynamics:
             return self._step_one(x, cmd, d, c)
         return self._step_many(x, cmd, d, c)
 
+    def step_finite(self, x, cmd, d=None, coefficients=None) -> tuple[np.ndarray, bool]:
+        """:meth:`step_soa` without NumPy's overflow and invalid warnings, and whether the new
+        state's sum is finite (then every entry is; False where one is NaN or inf, or where huge
+        finite entries overflow the sum).
+
+        With N = 1 the float kernel warns of nothing (it raises, and :meth:`_step_one` redoes
+        such a step quietly on the array kernel), so a sum of floats tests the result and no
+        ``np.errstate`` is entered (a few microseconds of a single-env step).
+        """
+        if x.shape[1] == 1:
+            x = self.step_soa(x, cmd, d, coefficients)
+            return x, math.isfinite(sum(x[:, 0].tolist()))
+        with np.errstate(invalid="ignore", over="ignore"):
+            x = self.step_soa(x, cmd, d, coefficients)
+            return x, math.isfinite(x.sum())
+
     def _step_many(self, x, cmd, d, c: Coefficients) -> np.ndarray:
         """The array kernel of :meth:`step_soa`."""
         cmd = np.clip(cmd, self._cmd_lo, self._cmd_hi)

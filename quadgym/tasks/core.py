@@ -7,8 +7,6 @@ Nothing here keeps state.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from quadgym.dynamics import QuadrotorParams
@@ -78,9 +76,7 @@ def current_target(targets: np.ndarray, index: np.ndarray, k: int) -> np.ndarray
 def physics_step(dynamics, x: np.ndarray, cmd, d, coeffs) -> tuple[np.ndarray, np.ndarray | None]:
     """One physics step; a non-finite env is zeroed and flagged ``(N,)`` bool (None when every
     env stayed finite): reported by the task as ``nonfinite``, never warned or observed."""
-    with np.errstate(invalid="ignore", over="ignore"):
-        x = dynamics.step_soa(x, cmd, d, coeffs)
-        finite = math.isfinite(x.sum())
+    x, finite = dynamics.step_finite(x, cmd, d, coeffs)
     if finite:
         return x, None
     nonfinite = ~np.isfinite(x).all(axis=0)
