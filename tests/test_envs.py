@@ -496,6 +496,21 @@ def test_out_of_range_actions_are_clipped():
     assert_same_rollout(rollout(va, both, reset_seed=4), rollout(vb, both_clipped, reset_seed=4))
 
 
+@pytest.mark.parametrize("dtype", [np.float32, np.float64, np.int64, np.bool_])
+def test_one_env_checks_its_action_as_a_batch_does(dtype):
+    # N = 1 checks and clips on Python floats: the same float64 (4, 1), signed zeros included
+    rows = np.array([[0.3, -2.0, 7.0, -0.0], [1.0, -1.0, 0.5, 2.5], [0.0, 1e-8, -0.7, 3.0]])
+    rows = rows.astype(dtype)
+    batch = QuadVectorEnv(3)._check_actions(rows)
+    one_env = QuadVectorEnv(1)
+    for i, row in enumerate(rows):
+        for given in (row, row[None]):
+            one = one_env._check_actions(given)
+            assert one.dtype == np.float64 and one.shape == (4, 1)
+            assert np.array_equal(one[:, 0], batch[:, i])
+            assert np.array_equal(np.signbit(one[:, 0]), np.signbit(batch[:, i]))
+
+
 @pytest.mark.parametrize("mode", ["rotor", "wrench"])
 def test_rotor_command_to_action_round_trips(mode):
     env = QuadVectorEnv(50, action_mode=mode)

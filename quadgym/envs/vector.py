@@ -6,6 +6,7 @@ actions, runs autoreset, builds spaces and renders; the task's pure functions do
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -287,6 +288,12 @@ class QuadVectorEnv(gym.vector.VectorEnv):
                 raise ValueError(
                     f"actions must have shape ({self.num_envs}, 4), got {np.shape(actions)}"
                 )
+        if self.num_envs == 1:  # four Python floats: NumPy's per-call cost is most of it here
+            values = arr.reshape(4).tolist()
+            if not all(map(math.isfinite, values)):
+                raise ValueError("actions contain NaN or inf")
+            clipped = [min(max(v, -1.0), 1.0) for v in values]
+            return np.array(clipped, dtype=np.float64).reshape(4, 1)
         a = arr.T.astype(np.float64)
         if not np.isfinite(a).all():
             raise ValueError("actions contain NaN or inf")
