@@ -1,6 +1,7 @@
 """The machine's speed figure every benchmark prints beside its wall times.
 
-``../shared/bench/reference_workload.py`` (beside the checkout) prints seconds; the issues'
+``shared/bench/reference_workload.py`` beside the checkout (or beside a folder holding it: a
+git worktree such as ``wt/<name>``) prints seconds; the issues'
 wall-time targets hold where it prints about 0.9 s, so a time measured where it prints R
 compares with a target T as ``time <= T * R / 0.9``.
 """
@@ -11,7 +12,11 @@ import subprocess
 import sys
 from pathlib import Path
 
-REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "bench" / "reference_workload.py"
+_WORKLOAD = Path("shared", "bench", "reference_workload.py")
+REFERENCE = next(
+    (p / _WORKLOAD for p in Path(__file__).resolve().parents[2:] if (p / _WORKLOAD).is_file()),
+    Path(__file__).resolve().parents[2] / _WORKLOAD,
+)
 NOMINAL_S = 0.9
 
 

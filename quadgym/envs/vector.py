@@ -292,7 +292,7 @@ class QuadVectorEnv(gym.vector.VectorEnv):
             values = arr.reshape(4).tolist()
             if not all(map(math.isfinite, values)):
                 raise ValueError("actions contain NaN or inf")
-            clipped = [min(max(v, -1.0), 1.0) for v in values]
+            clipped = [-1.0 if v < -1.0 else 1.0 if v > 1.0 else v for v in values]
             return np.array(clipped, dtype=np.float64).reshape(4, 1)
         a = arr.T.astype(np.float64)
         if not np.isfinite(a).all():
