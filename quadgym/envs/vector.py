@@ -21,7 +21,6 @@ from quadgym.config import ConfigError
 from quadgym.dynamics import QuadrotorParams
 from quadgym.envs.render import check_display, render_modes
 from quadgym.tasks import get_task
-from quadgym.tasks.base import FLYING
 from quadgym.tasks.config import load_task_config, resolve_vehicle
 from quadgym.tasks.state import TaskState
 from quadgym.tasks.switch import check_switch
@@ -306,7 +305,7 @@ class QuadVectorEnv(gym.vector.VectorEnv):
         core = self.task_core
         res = core.step(self._state, self._check_actions(actions), self._np_random)
         self._state, obs, rew, code = res
-        terminated = code != FLYING
+        terminated = code.astype(bool)  # code != FLYING (0), without a Python-int operand
         truncated = (self._state.steps >= self.max_steps) & ~terminated
         done = terminated | truncated
         mode = self.autoreset_mode

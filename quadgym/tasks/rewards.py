@@ -13,7 +13,10 @@ from quadgym.dynamics import state as S
 from quadgym.tasks.config import RewardConfig
 from quadgym.tasks.core import norm3
 
-_TWO_PI = 2.0 * math.pi
+# (1,) arrays, as the weights below: the same numbers as the Python floats, fewer conversions
+_PI = np.array([math.pi])
+_TWO_PI = np.array([2.0 * math.pi])
+_ONE, _MINUS_ONE = np.array([1.0]), np.array([-1.0])
 
 
 class StepReward:
@@ -35,8 +38,8 @@ class StepReward:
         ``rot`` the 9 rotation entries and ``vel`` the 3 world velocity components of ``nxt``
         (rows); ``crashed`` ``(N,)`` bool: the step ended in a crash."""
         w, x, dist = self.w, nxt.x, nxt.distance_m
-        tilt = np.arccos(np.minimum(np.maximum(rot[8], -1.0), 1.0))  # R22 = cos(tilt)
-        yaw_err = (x[S.PSI] + math.pi) % _TWO_PI - math.pi
+        tilt = np.arccos(np.minimum(np.maximum(rot[8], _MINUS_ONE), _ONE))  # R22 = cos(tilt)
+        yaw_err = (x[S.PSI] + _PI) % _TWO_PI - _PI
         rates = x[S.BODY_RATES]
         da = a - s.prev_action
         r = (
