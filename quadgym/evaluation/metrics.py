@@ -64,7 +64,7 @@ import numpy as np
 
 from quadgym.evaluation.rollout import Trajectories
 from quadgym.tasks import get_task
-from quadgym.tasks.base import COMMON_REASONS
+from quadgym.tasks.termination import COMMON_REASONS
 
 CRASH_REASONS = ("ground", "flipped", "out_of_bounds", "nonfinite")
 END_REASONS = ("time_limit", "completed", *CRASH_REASONS)

@@ -5,6 +5,8 @@ TaskConfig and the vehicles (immutable afterwards) and offers ``initial(rng, n)`
 ``transition(state, action, rng)``, ``observation(state)``, ``reward(state, action,
 next_state)``, ``terminal(state)`` and ``info(state, code, done)``; ``step`` fuses them for the
 env (same numbers, computed once). All of it is written once, over ``(k, N)`` arrays.
+How an episode ends (``terminal``, ``info``, the reason codes) is its base
+:class:`~quadgym.tasks.termination.Termination`.
 
 A task subclass sets its targets (``sample_targets``, ``reached``), its success rule
 (``success``) and, where it has them, its own config section (``config_class``), state arrays
@@ -17,7 +19,6 @@ shares - wind, IMU, latency, noise, randomization, observation memories - are th
 
 from __future__ import annotations
 
-from types import SimpleNamespace
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -37,17 +38,12 @@ from quadgym.tasks.core import (
     current_target,
     norm3,
     physics_step,
-    rotation_rows,
     sample_start,
 )
 from quadgym.tasks.observation import ObservationLayout, ObsInputs, observation_entries
 from quadgym.tasks.rewards import StepReward
 from quadgym.tasks.state import TaskState, scatter
-
-FLYING = 0
-COMMON_REASONS = ("ground", "flipped", "out_of_bounds", "nonfinite", "completed")
-"""Terminal reasons of every task (codes 1..5; 0 = still flying); a task appends its own."""
-GROUND, FLIPPED, OUT_OF_BOUNDS, NONFINITE, COMPLETED = range(1, 6)
+from quadgym.tasks.termination import Termination
 
 
 class StepResult(NamedTuple):
@@ -59,7 +55,7 @@ class StepResult(NamedTuple):
     code: np.ndarray
 
 
-class Task:
+class Task(Termination):
     """Base task: fly a vehicle toward ``targets[target_index]``; subclasses set the targets.
 
     Args:
@@ -72,8 +68,6 @@ class Task:
     env_id: str | None = None  # the Gymnasium id, e.g. "quadgym/Hover-v0"
     config_class: type = TaskConfig
     state_fields: tuple[str, ...] = ()  # names of the task's own TaskState.task_fields
-    reasons: tuple[str, ...] = ()  # terminal reasons of its own, after COMMON_REASONS
-    success_reasons: tuple[str, ...] = ("completed",)  # terminations that are not crashes
     summary_columns: tuple[tuple[str, str, str], ...] = ()  # (header, summary key, format)
     has_waypoints = False  # reaching a target pays reward.waypoint and moves to the next
 
@@ -93,17 +87,7 @@ class Task:
         self.layout = self.make_layout(cfg, params)
         self.simplified = params.model == "simplified"
         self.num_targets = self.count_targets(cfg)
-        t = cfg.termination
-        self.limits = SimpleNamespace(  # (1,) arrays: compared faster than Python floats
-            max_distance_m=np.array([t.max_distance_m]),
-            ground_z_m=np.array([t.ground_z_m]),
-            cos_max_tilt=np.array([np.cos(t.max_tilt_rad)]),
-        )
-        self.reason_names = ("", *COMMON_REASONS, *self.reasons)
-        self.codes = {name: i for i, name in enumerate(self.reason_names) if name}
-        self._end_names = np.array(("time_limit", *self.reason_names[1:]), dtype=object)
-        crash = [bool(name) and name not in self.success_reasons for name in self.reason_names]
-        self._crash_table = np.array(crash)
+        self._build_termination(cfg)
         self.step_reward = StepReward(cfg.reward, self.has_waypoints)
         self._build_layers(cfg, params)
 
@@ -145,18 +129,6 @@ class Task:
     def reached(self, dist: np.ndarray) -> np.ndarray | None:
         """Whether the current target counts as reached ``(N,)``, or None (never)."""
         return None
-
-    def own_terminal(self, s: TaskState, rot, code: np.ndarray) -> np.ndarray:
-        """Set the task's own terminal reasons (``self.codes[name]``) in ``code``."""
-        return code
-
-    def success(self, state: TaskState, code: np.ndarray, terminated: np.ndarray) -> np.ndarray:
-        """``is_success`` ``(N,)`` of the envs if their episodes ended at ``state``."""
-        raise NotImplementedError
-
-    def episode_info(self, state: TaskState, done: np.ndarray) -> dict:
-        """Extra end-of-episode info of the task, ``key -> (N,)`` (valid where ``done``)."""
-        return {}
 
     @classmethod
     def episode_metrics(cls, traj: Any) -> dict[str, np.ndarray]:
@@ -239,43 +211,10 @@ class Task:
         """Observation ``(N, D)`` float32 (layout ``self.layout``)."""
         return self._observe(state, *self.kinematics(state.x))
 
-    def terminal(self, state: TaskState) -> np.ndarray:
-        """Termination reason code ``(N,)`` int64 after a step (``reason_names``; 0 = flying)."""
-        return self._code(state, rotation_rows(state.x[S.EULER]))
-
-    def crashed(self, code: np.ndarray) -> np.ndarray:
-        """Whether each code is a crash: a termination that is not a success reason."""
-        return self._crash_table[code]
-
     def reward(self, state: TaskState, action, next_state: TaskState) -> np.ndarray:
         """Per-step reward ``(N,)`` of ``action`` taking ``state`` to ``next_state``."""
         rot, vel = self.kinematics(next_state.x)
         return self._reward(state, action, next_state, rot, vel, self._code(next_state, rot))
-
-    def info(self, state: TaskState, code=None, done=None) -> dict:
-        """End-of-episode info of the envs in ``done`` (Gymnasium's ``_key`` mask layout).
-
-        ``code`` defaults to :meth:`terminal` of ``state``; ``done`` to terminated or at the
-        config's time limit (the env passes both: it may have a shorter limit).
-        """
-        if code is None:
-            code = self.terminal(state)
-        terminated = code != FLYING
-        if done is None:
-            done = terminated | (state.steps >= self.max_steps)
-        dist = state.distance_m
-        values = {
-            "reason": np.where(done, self._end_names[code], ""),
-            "is_success": self.success(state, code, terminated) & done,
-            "final_error_m": np.where(done, dist, 0.0),
-        }
-        for key, value in self.episode_info(state, done).items():
-            values[key] = np.where(done, value, 0.0)
-        out = {}
-        for key, value in values.items():
-            out[key] = value
-            out[f"_{key}"] = done.copy()
-        return out
 
     def step(self, state: TaskState, action, rng: np.random.Generator) -> StepResult:
         """transition + reward + terminal + observation at once, for ``(4, N)`` actions."""
@@ -339,18 +278,6 @@ class Task:
             comps = self._components(nxt, rot, vel)
             nxt = nxt._replace(**self.obs_latency.advance(nxt, comps, rng))
         return nxt, rot, vel
-
-    def _code(self, s: TaskState, rot) -> np.ndarray:
-        """Termination codes: the common reasons, then the task's own."""
-        lim = self.limits
-        code = np.zeros(s.num_envs, dtype=np.int64)
-        code[s.distance_m > lim.max_distance_m] = OUT_OF_BOUNDS
-        code[rot[8] < lim.cos_max_tilt] = FLIPPED  # R22 = cos(phi) cos(theta)
-        code[s.x[S.Z] > lim.ground_z_m] = GROUND
-        if s.nonfinite is not None:
-            code[s.nonfinite] = NONFINITE
-        code[(s.target_index >= self.num_targets) & (code == FLYING)] = COMPLETED
-        return self.own_terminal(s, rot, code)
 
     def _reward(self, s: TaskState, a, nxt: TaskState, rot, vel, code) -> np.ndarray:
         return self.step_reward(s, a, nxt, rot, vel, self.crashed(code))

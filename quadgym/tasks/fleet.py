@@ -39,11 +39,12 @@ from quadgym.dynamics.model import rotor_wrench
 from quadgym.fleet.contacts import pairwise_distance_m, swept_contacts_path
 from quadgym.fleet.formations import FleetConfig
 from quadgym.fleet.neighbours import nearest_neighbours
-from quadgym.tasks.base import FLYING, Task
+from quadgym.tasks.base import Task
 from quadgym.tasks.config import TaskConfig
 from quadgym.tasks.core import physics_step, rotation_rows
 from quadgym.tasks.observation import ObservationLayout, ObsTerm
 from quadgym.tasks.state import TaskState
+from quadgym.tasks.termination import FLYING
 
 NEIGHBOUR_ENTRIES = ("dx", "dy", "dz", "dvx", "dvy", "dvz", "valid")
 NEIGHBOUR_BOUND = 100.0  # m and m/s: beyond any fleet layout

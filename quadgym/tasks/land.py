@@ -30,12 +30,13 @@ import numpy as np
 
 from quadgym.config import check
 from quadgym.dynamics import state as S
-from quadgym.tasks.base import FLYING, GROUND, Task
+from quadgym.tasks.base import Task
 from quadgym.tasks.config import TaskConfig, nonneg
 from quadgym.tasks.core import velocity_world
 from quadgym.tasks.observation import ObservationLayout, ObsTerm
 from quadgym.tasks.registry import register
 from quadgym.tasks.state import TaskState
+from quadgym.tasks.termination import FLYING, GROUND
 
 
 @dataclass(frozen=True)

@@ -57,7 +57,7 @@ from quadgym.geometry import (
     range_sensor,
 )
 from quadgym.geometry.batch import GT
-from quadgym.tasks.base import COMPLETED, FLYING, Task
+from quadgym.tasks.base import Task
 from quadgym.tasks.config import TaskConfig
 from quadgym.tasks.core import norm3, physics_step
 from quadgym.tasks.observation import ObservationLayout, ObsTerm
@@ -84,6 +84,7 @@ from quadgym.tasks.race_tracks import (
 )
 from quadgym.tasks.registry import register
 from quadgym.tasks.state import TaskState
+from quadgym.tasks.termination import COMPLETED, FLYING
 
 __all__ = [  # the names importable from here since the section, tracks and events moved out
     "BOX_ROWS",

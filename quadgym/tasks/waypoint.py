@@ -10,9 +10,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from quadgym.config import check
-from quadgym.tasks.base import COMPLETED, Task
+from quadgym.tasks.base import Task
 from quadgym.tasks.config import TaskConfig
 from quadgym.tasks.registry import register
+from quadgym.tasks.termination import COMPLETED
 
 
 @dataclass(frozen=True)
