@@ -6,6 +6,7 @@ actions, runs autoreset, builds spaces and renders; the task's pure functions do
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -20,7 +21,6 @@ from quadgym.config import ConfigError
 from quadgym.dynamics import QuadrotorParams
 from quadgym.envs.render import check_display, render_modes
 from quadgym.tasks import get_task
-from quadgym.tasks.base import FLYING
 from quadgym.tasks.config import load_task_config, resolve_vehicle
 from quadgym.tasks.state import TaskState
 from quadgym.tasks.switch import check_switch
@@ -287,6 +287,12 @@ class QuadVectorEnv(gym.vector.VectorEnv):
                 raise ValueError(
                     f"actions must have shape ({self.num_envs}, 4), got {np.shape(actions)}"
                 )
+        if self.num_envs == 1:  # four Python floats: NumPy's per-call cost is most of it here
+            values = arr.reshape(4).tolist()
+            if not all(map(math.isfinite, values)):
+                raise ValueError("actions contain NaN or inf")
+            clipped = [-1.0 if v < -1.0 else 1.0 if v > 1.0 else v for v in values]
+            return np.array(clipped, dtype=np.float64).reshape(4, 1)
         a = arr.T.astype(np.float64)
         if not np.isfinite(a).all():
             raise ValueError("actions contain NaN or inf")
@@ -299,7 +305,7 @@ class QuadVectorEnv(gym.vector.VectorEnv):
         core = self.task_core
         res = core.step(self._state, self._check_actions(actions), self._np_random)
         self._state, obs, rew, code = res
-        terminated = code != FLYING
+        terminated = code.astype(bool)  # code != FLYING (0), without a Python-int operand
         truncated = (self._state.steps >= self.max_steps) & ~terminated
         done = terminated | truncated
         mode = self.autoreset_mode

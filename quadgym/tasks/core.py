@@ -7,20 +7,15 @@ Nothing here keeps state.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from quadgym.dynamics import QuadrotorParams
 from quadgym.dynamics import state as S
-from quadgym.dynamics.model import rotation_terms
 
-
-def rotation_rows(euler) -> tuple:
-    """Body-to-world R = Rz(psi) Ry(theta) Rx(phi) (docs/model.md "Frames") of the Euler angles
-    ``euler`` ``(3, ...)``: its 9 row-major entries, each shaped like one angle."""
-    sin, cos = np.sin(euler), np.cos(euler)
-    return rotation_terms(sin[0], cos[0], sin[1], cos[1], sin[2], cos[2])
+# R and the world velocity live with the physics (dynamics/frames.py, with its N = 1 path);
+# the task code imports them from here.
+from quadgym.dynamics.frames import rotation_rows as rotation_rows
+from quadgym.dynamics.frames import velocity_world as velocity_world
 
 
 def quaternion_from_euler(phi, theta, psi) -> tuple:
@@ -55,18 +50,6 @@ def quaternion_to_rotation(q0, q1, q2, q3) -> tuple:
     )
 
 
-def velocity_world(x: np.ndarray, rot, simplified: bool) -> list:
-    """World-frame (NED) velocity, 3 components: ``R [u v w]``, or the state (simplified)."""
-    u, v, w = x[S.U], x[S.V], x[S.W]
-    if simplified:
-        return [u, v, w]
-    return [
-        rot[0] * u + rot[1] * v + rot[2] * w,
-        rot[3] * u + rot[4] * v + rot[5] * w,
-        rot[6] * u + rot[7] * v + rot[8] * w,
-    ]
-
-
 def norm3(v):
     """Euclidean norm of 3 components (rows of a block, or a list of them)."""
     return np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
@@ -93,9 +76,7 @@ def current_target(targets: np.ndarray, index: np.ndarray, k: int) -> np.ndarray
 def physics_step(dynamics, x: np.ndarray, cmd, d, coeffs) -> tuple[np.ndarray, np.ndarray | None]:
     """One physics step; a non-finite env is zeroed and flagged ``(N,)`` bool (None when every
     env stayed finite): reported by the task as ``nonfinite``, never warned or observed."""
-    with np.errstate(invalid="ignore", over="ignore"):
-        x = dynamics.step_soa(x, cmd, d, coeffs)
-        finite = math.isfinite(x.sum())
+    x, finite = dynamics.step_finite(x, cmd, d, coeffs)
     if finite:
         return x, None
     nonfinite = ~np.isfinite(x).all(axis=0)
