@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg
 
-from quadgym.config import ConfigError
+from quadgym.config import ConfigError, check_number
 from quadgym.controllers.config import FromConfig, load_controller_config
 from quadgym.controllers.lqr import LQRController, discretize_zoh, scaled_input_weights
 from quadgym.dynamics.linearize import hover_lag_linear_model
@@ -81,9 +81,7 @@ class LQIConfig:
             if not ok:
                 allowed = "> 0" if strict else ">= 0"
                 raise ConfigError(f"{key} entries must be finite and {allowed}, got {values}")
-        if not (math.isfinite(self.max_position_error_m) and self.max_position_error_m > 0):
-            value = self.max_position_error_m
-            raise ConfigError(f"max_position_error_m must be a finite number > 0, got {value!r}")
+        check_number("max_position_error_m", self.max_position_error_m, gt=0)
 
     def replace(self, **changes: Any) -> LQIConfig:
         """``dataclasses.replace`` with validation."""

@@ -41,7 +41,7 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 
-from quadgym.config import ConfigError
+from quadgym.config import ConfigError, check_number
 from quadgym.controllers.config import FromConfig
 from quadgym.controllers.flatness import flat_reference
 from quadgym.controllers.lqr import discretize_zoh
@@ -90,9 +90,7 @@ class MPCConfig:
                 f"lookahead_steps needs two increasing steps > 0, got {self.lookahead_steps}"
             )
         for key in ("max_body_rate_rad_s", "max_position_error_m", "eps"):
-            value = getattr(self, key)
-            if not (math.isfinite(value) and value > 0):
-                raise ConfigError(f"{key} must be a finite number > 0, got {value!r}")
+            check_number(key, getattr(self, key), gt=0)
 
 
 def quartic_horizon(velocity, accel, lookahead, lookahead_steps, dt_s, steps):

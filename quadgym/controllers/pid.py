@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from quadgym.config import ConfigError
+from quadgym.config import ConfigError, check, is_number
 from quadgym.controllers.config import FromConfig, load_controller_config, target_rows
 from quadgym.dynamics.attitude_control import (
     attitude_error,
@@ -102,12 +102,9 @@ class PIDConfig:
                 raise ConfigError(f"{key} needs 3 entries, got {len(values)}")
             if not all(math.isfinite(v) and v >= 0 for v in values):
                 raise ConfigError(f"{key} entries must be finite and >= 0, got {values}")
-        if not (math.isfinite(self.max_tilt_rad) and 0 < self.max_tilt_rad < math.pi / 2):
-            raise ConfigError(f"max_tilt_rad must be in (0, pi/2), got {self.max_tilt_rad!r}")
-        if not (math.isfinite(self.min_thrust_fraction) and 0 < self.min_thrust_fraction < 1):
-            raise ConfigError(
-                f"min_thrust_fraction must be in (0, 1), got {self.min_thrust_fraction!r}"
-            )
+        tilt, thrust = self.max_tilt_rad, self.min_thrust_fraction
+        check(is_number(tilt) and 0 < tilt < math.pi / 2, "max_tilt_rad", "in (0, pi/2)", tilt)
+        check(is_number(thrust) and 0 < thrust < 1, "min_thrust_fraction", "in (0, 1)", thrust)
 
     def replace(self, **changes: Any) -> PIDConfig:
         """``dataclasses.replace`` with validation."""
