@@ -46,6 +46,10 @@ def test_zoo_config_is_packaged_and_mirrors_hover_ppo():
     norm = eval(zoo["normalize"])  # rl-zoo3 evaluates this string the same way
     assert norm["norm_obs"] is cfg.train.normalize_obs and norm["clip_obs"] == cfg.train.clip_obs
     assert "log_std_init=-1.0" in zoo["policy_kwargs"] and "nn.Tanh" in zoo["policy_kwargs"]
+    import torch.nn as nn
+
+    kwargs = eval(zoo["policy_kwargs"], {"nn": nn})  # as rl-zoo3 evaluates it
+    assert kwargs["optimizer_kwargs"] == cfg.ppo.policy_kwargs.to_sb3()["optimizer_kwargs"]
 
 
 def test_rl_zoo3_trains_and_saves_a_loadable_model(tmp_path):
