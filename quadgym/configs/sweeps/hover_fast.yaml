@@ -2,8 +2,8 @@
 # the space, the objective is the wall time until the first periodic evaluation with >= 95 %
 # success and a median final error <= 2 cm (time_to_target_s; a trial stops there), ASHA stops
 # the trials that lag. One trial at a time, so each time is that of a run alone on the machine
-# (the other core free, as for quadgym-train). The winner's values are in
-# configs/hover_ppo.yaml; the results table is in docs/results.md.
+# (the other core free, as for quadgym-train). Its results table is in docs/results.md
+# ("Training speed"), beside the probes that gave configs/hover_ppo.yaml its values.
 #   quadgym-sweep hover_fast
 name: hover_fast
 base: hover_ppo
@@ -27,7 +27,7 @@ search:
     ppo.policy_kwargs.activation_fn: {choice: [tanh, relu]}
     ppo.policy_kwargs.log_std_init: {uniform: [-1.5, -0.5]}
     train.update_threads: {choice: [1, 2]}
-  # the previous default first, so the search has a trial that reaches the target to beat
+  # first the PPO values of the previous round (on the base config's 2 m bound): a trial to beat
   start_points:
     - ppo.learning_rate: lin_5.0e-4
       ppo.n_epochs: 5
