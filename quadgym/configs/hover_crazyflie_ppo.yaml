@@ -37,7 +37,8 @@ env:
 ppo:
   learning_rate: lin_5.0e-4
   n_steps: 64                   # x 128 envs = 8192 transitions per update
-  batch_size: 2048
+  batch_size: 1024              # 2x the gradient steps per rollout, as hover_ppo.yaml: at 75 s
+                                # (seeds 0-4) 6-97 % / 4.9-16 cm, with 2048 0-41 % / 12-31 cm
   n_epochs: 5
   gamma: 0.99
   gae_lambda: 0.98
@@ -54,6 +55,7 @@ ppo:
     # ~4x what it does to the iron drone. Still the best tried: -1.6 learned no faster
     # (11 % / 18 cm at 600k steps), -2.0 and -2.5 slower (0 % / 2 m at 400-600k).
     log_std_init: -1.0
+    optimizer_kwargs: {fused: true}  # torch's fused Adam: the same update, fewer calls
 train:
   num_envs: 128
   total_timesteps: 3006464
