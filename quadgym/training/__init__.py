@@ -25,12 +25,10 @@ from quadgym.runs.rundir import (
     write_json,
 )
 from quadgym.training.loop import Interrupted, TrainResult, exit_code, make_vec_env, train
+from quadgym.training.policy import ACTIVATIONS, NetArchConfig, PolicyKwargsConfig
 from quadgym.training.resume import resume_config
 from quadgym.training.settings import (
-    ACTIVATIONS,
     DEFAULT_CONFIG,
-    NetArchConfig,
-    PolicyKwargsConfig,
     PPOConfig,
     TrainConfig,
     TrainSettings,

@@ -5,7 +5,8 @@ A train config (``configs/hover_ppo.yaml``) has three sections:
 * ``env``: :class:`~quadgym.tasks.config.TaskConfig` fields, resolved by the one task-config
   resolver :func:`quadgym.envs.load_task_config` (merged onto the packaged YAML of ``env.task``);
 * ``ppo``: Stable-Baselines3 ``PPO`` keyword arguments under SB3's own names
-  (:class:`PPOConfig`, with ``policy_kwargs`` as :class:`PolicyKwargsConfig`);
+  (:class:`PPOConfig`, with ``policy_kwargs`` as
+  :class:`~quadgym.training.policy.PolicyKwargsConfig`);
 * ``train``: everything around the algorithm (:class:`TrainSettings`);
 * ``curriculum`` (optional): easier stages trained before the task proper
   (:class:`CurriculumStage`; README "Curricula").
@@ -38,9 +39,9 @@ from quadgym.dynamics import QuadrotorParams
 from quadgym.tasks.config import TaskConfig, check_episode_steps, resolve_vehicle_section
 from quadgym.training import curriculum
 from quadgym.training.curriculum import CurriculumStage
+from quadgym.training.policy import PolicyKwargsConfig
 
 DEFAULT_CONFIG = "hover_ppo"
-ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu", "gelu", "silu")
 _LINEAR = re.compile(r"^lin_([0-9.eE+-]+)$")
 
 
@@ -72,113 +73,6 @@ def make_schedule(value: float | str):
 
 
 # ---------------------------------------------------------------------------------- config
-@dataclass(frozen=True)
-class NetArchConfig:
-    """Separate policy (``pi``) and value (``vf``) hidden layers (SB3 ``dict(pi=, vf=)``)."""
-
-    pi: tuple[int, ...] = (64, 64)
-    vf: tuple[int, ...] = (64, 64)
-
-    def __post_init__(self) -> None:
-        for name in ("pi", "vf"):
-            layers = getattr(self, name)
-            check(
-                all(n >= 1 for n in layers),
-                f"ppo.policy_kwargs.net_arch.{name}",
-                "a list of positive layer sizes",
-                list(layers),
-            )
-
-
-@dataclass(frozen=True)
-class OptimizerKwargsConfig:
-    """``optimizer_kwargs`` of SB3's policy for its Adam optimizer (names as in torch).
-
-    ``eps`` is SB3's own choice for PPO (1e-5; SB3 drops it when any optimizer_kwargs are
-    given, so it is spelled out here). ``fused``: torch's fused Adam kernel, one call per step
-    for all parameters instead of a loop over them: the same update rule, ~0.8 ms less per
-    2048-sample minibatch on a 64x64 MLP here (docs/results.md "Training speed").
-    """
-
-    eps: float = 1e-5
-    fused: bool = False
-
-    def __post_init__(self) -> None:
-        check(
-            math.isfinite(self.eps) and self.eps > 0,
-            "ppo.policy_kwargs.optimizer_kwargs.eps",
-            "a finite number > 0",
-            self.eps,
-        )
-
-    def to_sb3(self) -> dict[str, Any]:
-        """Adam's keyword arguments (``fused`` only when on: off is torch's own default)."""
-        return {"eps": self.eps, "fused": True} if self.fused else {"eps": self.eps}
-
-
-@dataclass(frozen=True)
-class PolicyKwargsConfig:
-    """``policy_kwargs`` of the SB3 ``MlpPolicy`` (names as in SB3).
-
-    ``net_arch``: a list (same hidden layers for the separate policy and value networks) or
-    ``{pi: [...], vf: [...]}``; ``activation_fn``: a name in :data:`ACTIVATIONS`.
-    """
-
-    net_arch: Any = (64, 64)  # list[int] | NetArchConfig (converted in __post_init__)
-    activation_fn: Literal["tanh", "relu", "elu", "leaky_relu", "gelu", "silu"] = "tanh"
-    log_std_init: float = 0.0
-    ortho_init: bool = True
-    optimizer_kwargs: OptimizerKwargsConfig = field(default_factory=OptimizerKwargsConfig)
-
-    def __post_init__(self) -> None:
-        key = "ppo.policy_kwargs.net_arch"
-        arch = self.net_arch
-        if isinstance(arch, Mapping):
-            arch = from_dict(NetArchConfig, arch, prefix=key)
-        elif not isinstance(arch, NetArchConfig):
-            check(
-                isinstance(arch, (list, tuple))
-                and all(isinstance(n, int) and not isinstance(n, bool) and n >= 1 for n in arch),
-                key,
-                "a list of positive layer sizes or {pi: [...], vf: [...]}",
-                arch,
-            )
-            arch = tuple(arch)
-        object.__setattr__(self, "net_arch", arch)
-        check(
-            math.isfinite(self.log_std_init),
-            "ppo.policy_kwargs.log_std_init",
-            "a finite number",
-            self.log_std_init,
-        )
-
-    def to_sb3(self) -> dict[str, Any]:
-        """The ``policy_kwargs`` dict SB3 takes (activation name -> torch class)."""
-        import torch.nn as nn
-
-        acts = {
-            "tanh": nn.Tanh,
-            "relu": nn.ReLU,
-            "elu": nn.ELU,
-            "leaky_relu": nn.LeakyReLU,
-            "gelu": nn.GELU,
-            "silu": nn.SiLU,
-        }
-        arch = self.net_arch
-        net_arch = (
-            {"pi": list(arch.pi), "vf": list(arch.vf)}
-            if isinstance(arch, NetArchConfig)
-            else list(arch)
-        )
-        return {
-            "net_arch": net_arch,
-            "activation_fn": acts[self.activation_fn],
-            "log_std_init": self.log_std_init,
-            "ortho_init": self.ortho_init,
-            "optimizer_kwargs": self.optimizer_kwargs.to_sb3(),
-        }
-
-
 @dataclass(frozen=True)
 class PPOConfig:
     """Keyword arguments of SB3 ``PPO`` (same names and meaning).
@@ -398,10 +292,8 @@ def load_train_config(
 
 
 __all__ = [
-    "ACTIVATIONS",
     "DEFAULT_CONFIG",
     "CurriculumStage",
-    "NetArchConfig",
     "PPOConfig",
     "PolicyKwargsConfig",
     "TrainConfig",
