@@ -12,7 +12,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
-from quadgym.config import check, from_dict
+from quadgym.config import check, check_number, from_dict
 
 ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu", "gelu", "silu")
 
@@ -49,12 +49,7 @@ class OptimizerKwargsConfig:
     fused: bool = False
 
     def __post_init__(self) -> None:
-        check(
-            math.isfinite(self.eps) and self.eps > 0,
-            "ppo.policy_kwargs.optimizer_kwargs.eps",
-            "a finite number > 0",
-            self.eps,
-        )
+        check_number("ppo.policy_kwargs.optimizer_kwargs.eps", self.eps, gt=0)
 
     def to_sb3(self) -> dict[str, Any]:
         """Adam's keyword arguments (``fused`` only when on: off is torch's own default)."""
