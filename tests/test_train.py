@@ -281,13 +281,42 @@ def test_fused_adam_is_the_same_update_and_survives_a_reload(tmp_path):
     assert reloaded.policy.optimizer.param_groups[0]["fused"] is True
 
 
+@pytest.mark.parametrize("fused", [False, True])
+def test_eager_adam_is_torchs_adam_bit_for_bit_through_a_state_dict_round_trip(fused):
+    import torch
+
+    from quadgym.training.optim import EagerAdam
+
+    def run(cls, switch_at=None):
+        torch.manual_seed(0)
+        net = torch.nn.Sequential(torch.nn.Linear(5, 16), torch.nn.Tanh(), torch.nn.Linear(16, 2))
+        opt = cls(net.parameters(), lr=3e-3, eps=1e-5, fused=fused)
+        data = torch.randn(64, 5, generator=torch.Generator().manual_seed(1))
+        for i in range(6):
+            if i == switch_at:  # continue in a fresh optimizer from the saved state
+                state = opt.state_dict()
+                opt = cls(net.parameters(), lr=3e-3, eps=1e-5, fused=fused)
+                opt.load_state_dict(state)
+            opt.zero_grad()
+            (net(data) ** 2).mean().backward()
+            opt.step()
+            assert torch.is_grad_enabled()  # the grad mode is restored after each step
+        return torch.nn.utils.parameters_to_vector(net.parameters()).detach()
+
+    want = run(torch.optim.Adam)
+    assert torch.equal(run(EagerAdam), want)
+    assert torch.equal(run(EagerAdam, switch_at=3), run(torch.optim.Adam, switch_at=3))
+    assert torch.equal(run(EagerAdam, switch_at=3), want)
+
+
 def test_a_training_run_imports_no_controllers_scipy_or_plotting(tmp_path):
     """Start-up counts in the time to a policy: train() loads what it runs, nothing more."""
     code = (
         "import json, sys\n"
         "from quadgym.cli.train import main\n"
         f"assert main({[*TINY, '--run-dir', str(tmp_path / 'run')]!r}) == 0\n"
-        "heavy = ('scipy', 'matplotlib', 'quadgym.controllers', 'ray', 'onnx', 'moviepy')\n"
+        "heavy = ('scipy', 'matplotlib', 'quadgym.controllers', 'ray', 'onnx', 'moviepy',\n"
+        "         'torch._dynamo')\n"
         "print(json.dumps([m for m in heavy if m in sys.modules]))\n"
     )
     out = subprocess.run(

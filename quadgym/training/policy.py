@@ -93,8 +93,11 @@ class PolicyKwargsConfig:
         )
 
     def to_sb3(self) -> dict[str, Any]:
-        """The ``policy_kwargs`` dict SB3 takes (activation name -> torch class)."""
+        """The ``policy_kwargs`` dict SB3 takes (activation name -> torch class; the optimizer
+        is torch's Adam as :class:`~quadgym.training.optim.EagerAdam` calls it)."""
         import torch.nn as nn
+
+        from quadgym.training.optim import EagerAdam
 
         acts = {
             "tanh": nn.Tanh,
@@ -115,6 +118,7 @@ class PolicyKwargsConfig:
             "activation_fn": acts[self.activation_fn],
             "log_std_init": self.log_std_init,
             "ortho_init": self.ortho_init,
+            "optimizer_class": EagerAdam,
             "optimizer_kwargs": self.optimizer_kwargs.to_sb3(),
         }
 
