@@ -190,8 +190,7 @@ def run_seeds(args, targets: tuple) -> None:
     """Each seed in a process of its own, timed from its launch; per-seed times, median, max."""
     success, time_s, median_m = targets
     ref = reference_s()
-    scale = 1.0 if ref is None else ref / 0.9
-    print(f"reference workload: {ref} s (nominal 0.9 s): targets scale x{scale:.2f} here")
+    print(f"reference workload: {ref} s (nominal 0.9 s)")
     times: dict[int, float | None] = {}
     for seed in args.seeds:
         with tempfile.TemporaryDirectory() as tmp:
@@ -216,6 +215,11 @@ def run_seeds(args, targets: tuple) -> None:
             f"{100 * fe['success_rate']:.0f}% / {100 * fe['final_error_median_m']:.2f} cm)",
             flush=True,
         )
+    after = reference_s()
+    print(f"reference workload after: {after} s")
+    # the machine's speed over the whole run: the mean of the figures before and after
+    refs = [r for r in (ref, after) if r is not None]
+    scale = statistics.fmean(refs) / 0.9 if refs else 1.0
     reached = [t for t in times.values() if t is not None]
     if len(reached) < len(times):
         print(f"not reached on {len(times) - len(reached)} of {len(times)} seeds")
@@ -223,10 +227,9 @@ def run_seeds(args, targets: tuple) -> None:
         med, worst = statistics.median(reached), max(reached)
         print(
             f"median {med:.1f} s, max {worst:.1f} s from the start over seeds {args.seeds} "
-            f"(= {med / scale:.1f} / {worst / scale:.1f} s scaled to the nominal machine; "
-            f"target: median <= {time_s:.0f} s)"
+            f"(= {med / scale:.1f} / {worst / scale:.1f} s scaled to the nominal machine by the "
+            f"mean reference, x{scale:.2f}; target: median <= {time_s:.0f} s)"
         )
-    print(f"reference workload after: {reference_s()} s")
 
 
 def main(
