@@ -255,6 +255,34 @@ def test_waypoint_switching_bonus_and_completion():
     assert rew[0] - rew0[0] == pytest.approx(env.cfg.reward.waypoint)
 
 
+def test_progress_pays_the_distance_closed_on_the_target_flown_toward():
+    """reward.progress adds w (d_before - d_after), both to the target of the step: on the
+    step that reaches waypoint 1 that is still waypoint 1, not the next one."""
+    wps = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+    kw = {"task": "waypoint", "autoreset_mode": "disabled", "init": CALM}
+    kw["waypoint"] = {"waypoints": wps, "radius_m": 0.2}
+    paid, plain = (QuadVectorEnv(2, reward={"progress": p}, **kw) for p in (2.5, 0.0))
+    home = np.array(paid.cfg.target_position_m)
+    wp1 = home + wps[0]
+    starts = [wp1 + np.array([0.6, 0.0, 0.0]), wp1 + np.array([0.1, 0.0, 0.0])]  # env 1 reaches it
+    for e in (paid, plain):
+        e.reset(seed=3)
+        x = e.task_state.x.copy()
+        x[S.POSITION] = np.array(starts).T
+        x[S.EULER] = 0.0  # level, yaw 0: body axes = world axes
+        x[S.BODY_VELOCITY] = [[-2.0, -2.0], [0.0, 0.0], [0.0, 0.0]]  # towards waypoint 1
+        e.task_state = e.task_state._replace(x=x)
+    full = np.full((2, 4), 0.3, np.float32)
+    _, r_paid, *_ = paid.step(full)
+    _, r_plain, *_ = plain.step(full)
+    before = np.linalg.norm(np.array(starts) - wp1, axis=1)
+    after = np.linalg.norm(paid.state[:, S.POSITION] - wp1, axis=1)
+    assert np.all(before - after > 0.01)  # it closed in on waypoint 1
+    np.testing.assert_allclose(r_paid - r_plain, 2.5 * (before - after), rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(paid.target[1], home + wps[1])  # env 1 moved on
+    np.testing.assert_allclose(paid.target[0], wp1)
+
+
 def test_random_waypoints_differ_per_env_and_stay_in_the_box():
     env = QuadVectorEnv(16, task="waypoint")
     env.reset(seed=1)

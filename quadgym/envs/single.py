@@ -77,7 +77,8 @@ class QuadEnv(gym.Env):
     Per step: ``alive - position*|e| + precision*exp(-|e|/precision_scale_m) - velocity*|v|
     - attitude*tilt - yaw*|psi| - body_rate*|w| - action*|a|^2 - action_rate*|a - a_prev|^2``;
     ``- crash`` once when the episode ends in a crash, ``+ waypoint`` per waypoint reached,
-    ``+ land.landed_bonus`` on a soft landing. Weights are ``reward.*`` in the config
+    ``+ progress`` per metre closed on the target in the step, ``+ land.landed_bonus`` on a
+    soft landing. Weights are ``reward.*`` in the config
     (``configs/task/*.yaml``).
 
     ## Starting State

@@ -11,7 +11,7 @@ import numpy as np
 
 from quadgym.dynamics import state as S
 from quadgym.tasks.config import RewardConfig
-from quadgym.tasks.core import norm3
+from quadgym.tasks.core import current_target, norm3
 
 # (1,) arrays, as the weights below: the same numbers as the Python floats, fewer conversions
 _PI = np.array([math.pi])
@@ -32,6 +32,7 @@ class StepReward:
         weights["precision_rate_1_m"] = np.array([-1.0 / w.precision_scale_m])
         self.w = SimpleNamespace(**weights)
         self.waypoints = waypoints
+        self.progress = w.progress > 0  # off: no term, so no extra work per step
 
     def __call__(self, s, a, nxt, rot, vel, crashed) -> np.ndarray:
         """Reward ``(N,)`` of the step ``s`` -> ``nxt`` under clipped action ``a`` ``(4, N)``;
@@ -56,6 +57,10 @@ class StepReward:
         )
         if self.waypoints:
             r = r + w.waypoint * (nxt.target_index - s.target_index)
+        if self.progress:  # both distances to the target of this step (nxt.distance_m's)
+            k = s.targets.shape[0]
+            before = norm3(s.x[S.POSITION] - current_target(s.targets, s.target_index, k))
+            r = r + w.progress * (before - dist)
         return r
 
 

@@ -46,7 +46,10 @@ class RewardConfig:
 
     ``r = alive - position*|e| + precision*exp(-|e|/precision_scale_m) - velocity*|v|
     - attitude*tilt - yaw*|yaw err| - body_rate*|w| - action*|a|^2 - action_rate*|a - a_prev|^2``,
-    ``- crash`` once on a crash, ``+ waypoint`` on reaching a waypoint.
+    ``- crash`` once on a crash, ``+ waypoint`` on reaching a waypoint, ``+ progress`` per
+    metre the step brought the vehicle closer to the target it flew toward (a potential
+    difference: it sums to the distance closed over an episode, whatever the distance, so a
+    far goal pulls without making the per-step reward negative; 0 = off).
     """
 
     alive: float = 1.0
@@ -61,6 +64,7 @@ class RewardConfig:
     action_rate: float = 0.05
     crash: float = 10.0
     waypoint: float = 0.0
+    progress: float = 0.0
 
     def __post_init__(self) -> None:
         nonneg(*((f"reward.{k}", v) for k, v in vars(self).items()))

@@ -25,6 +25,7 @@ reward:
   action_rate: 0.05
   crash: 10.0
   waypoint: 0.0
+  progress: 0.0             # per metre closed on the target in a step (the swap task uses it)
 termination: {max_tilt_rad: 1.2, max_distance_m: 5.0, ground_z_m: 0.0, success_radius_m: 0.1}
 observation: {attitude: rotation_matrix, previous_action: true, next_target: false, imu: false}
 wind: {enabled: false, mean_speed_m_s: 3.0, gust_std_m_s: 1.0, gust_tau_s: 1.0, force_per_speed_N_s_m: 0.3}
