@@ -38,7 +38,8 @@ class SweepArgs:
     sweep: str | None = option(
         None,
         positional=True,
-        help="sweep file: a YAML path or a packaged name (hover_seeds, hover_search)",
+        help="sweep file: a YAML path or a packaged name, e.g. hover_seeds (any file of "
+        "quadgym/configs/sweeps/ by its stem)",
     )
     address: str | None = option(
         None,

@@ -29,8 +29,9 @@ class TrainArgs:
     """The options of ``quadgym-train`` (each declared once, here)."""
 
     config: str | None = config_option(
-        "train config: a YAML path (must exist) or a packaged name (hover_ppo, waypoint_ppo); "
-        "default hover_ppo. Not allowed with --resume"
+        "train config: a YAML path (must exist) or a packaged name: the stem of any "
+        "quadgym/configs/*_ppo.yaml, e.g. hover_crazyflie_ppo; default hover_ppo. "
+        "Not allowed with --resume"
     )
     overrides: tuple[str, ...] = set_option("ppo.n_steps=64 env.reward.position=2.0")
     seed: int | None = option(None, ge=0, help="train.seed")
