@@ -25,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from quadgym.evaluation.metrics import tracking_errors
 from quadgym.evaluation.rollout import make_env, rollout
 from quadgym.tasks.config import load_task_config
+from quadgym.tasks.track import tracking_errors
 from quadgym.training import load_train_config, train
 
 TARGET_TIME_S = 300.0
