@@ -7,7 +7,7 @@ env:
 ppo:
   learning_rate: lin_5.0e-4   # linear decay to 0 at total_timesteps
   n_steps: 64                 # x 128 envs = 8192 transitions per update
-  batch_size: 2048
+  batch_size: 1024            # as hover_ppo.yaml: seed 0 at 100 % at 800k steps (2048: 84 % at 1.6M)
   n_epochs: 5
   gamma: 0.99
   gae_lambda: 0.98
@@ -19,6 +19,7 @@ ppo:
     net_arch: [64, 64]
     activation_fn: tanh
     log_std_init: -1.0
+    optimizer_kwargs: {fused: true}  # torch's fused Adam: the same update, fewer calls
 train:
   num_envs: 128
   total_timesteps: 4005888
