@@ -34,7 +34,7 @@ import time
 from pathlib import Path
 from statistics import median
 
-from reference import NOMINAL_S, reference_s
+from reference import NOMINAL_S, machine_scale, reference_s
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -195,7 +195,7 @@ def main(argv: list[str] | None = None) -> int:
     single = median(r for wr in results["single"][0] for r in wr)
     if None in refs:  # no reference workload on this machine
         return 0
-    scaled = TARGET_SINGLE * NOMINAL_S / statistics.fmean(refs)
+    scaled = TARGET_SINGLE / machine_scale(*refs)
     verdict = "OK" if single >= scaled else "MISSED"
     print(
         f"target single env >= {TARGET_SINGLE:,.0f} steps/s nominal = {scaled:,.0f} here (at the "

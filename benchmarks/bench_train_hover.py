@@ -34,7 +34,7 @@ import sys  # noqa: E402
 import tempfile  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-from reference import reference_s  # noqa: E402  (benchmarks/reference.py, run as a script)
+from reference import NOMINAL_S, machine_scale, reference_s  # noqa: E402  (benchmarks/reference.py, run as a script)
 
 from quadgym.training import load_train_config, train  # noqa: E402
 
@@ -190,7 +190,7 @@ def run_seeds(args, targets: tuple) -> None:
     """Each seed in a process of its own, timed from its launch; per-seed times, median, max."""
     success, time_s, median_m = targets
     ref = reference_s()
-    print(f"reference workload: {ref} s (nominal 0.9 s)")
+    print(f"reference workload: {ref} s (nominal {NOMINAL_S} s)")
     times: dict[int, float | None] = {}
     for seed in args.seeds:
         with tempfile.TemporaryDirectory() as tmp:
@@ -217,9 +217,7 @@ def run_seeds(args, targets: tuple) -> None:
         )
     after = reference_s()
     print(f"reference workload after: {after} s")
-    # the machine's speed over the whole run: the mean of the figures before and after
-    refs = [r for r in (ref, after) if r is not None]
-    scale = statistics.fmean(refs) / 0.9 if refs else 1.0
+    scale = machine_scale(ref, after) or 1.0  # the machine's speed over the whole run
     reached = [t for t in times.values() if t is not None]
     if len(reached) < len(times):
         print(f"not reached on {len(times) - len(reached)} of {len(times)} seeds")

@@ -31,6 +31,13 @@ def reference_s() -> float | None:
         return None
 
 
+def machine_scale(*figures: float | None) -> float | None:
+    """How much slower than nominal this machine ran: the mean of the ``figures`` printed
+    around a measurement (before and after it) over :data:`NOMINAL_S`; None without any."""
+    known = [f for f in figures if f is not None]
+    return sum(known) / len(known) / NOMINAL_S if known else None
+
+
 def reference_figure() -> str:
     """The figure as a phrase to print: ``2.31 s (nominal machine 0.9 s)`` or why not."""
     ref = reference_s()

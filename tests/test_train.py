@@ -305,8 +305,9 @@ def test_eager_adam_is_torchs_adam_bit_for_bit_through_a_state_dict_round_trip(f
 
     want = run(torch.optim.Adam)
     assert torch.equal(run(EagerAdam), want)
-    assert torch.equal(run(EagerAdam, switch_at=3), run(torch.optim.Adam, switch_at=3))
-    assert torch.equal(run(EagerAdam, switch_at=3), want)
+    resumed = run(EagerAdam, switch_at=3)
+    assert torch.equal(resumed, run(torch.optim.Adam, switch_at=3))
+    assert torch.equal(resumed, want)
 
 
 def test_a_training_run_imports_no_controllers_scipy_or_plotting(tmp_path):
