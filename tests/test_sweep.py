@@ -401,6 +401,45 @@ def test_cluster_sweep_interrupted_and_resumed(tmp_path, loopback_cluster):
     assert "95% CI of IQM" in out
 
 
+REFIT = """
+import sys
+from pathlib import Path
+import ray
+from quadgym.sweeps import runner
+sweep_dir = Path(sys.argv[1])
+spec = runner.load_sweep_dir(sweep_dir)
+runner.start_ray(None)
+runner.make_tuner(spec, sweep_dir).fit()
+ray.shutdown()
+"""
+
+
+@pytest.mark.slow
+def test_a_trial_whose_run_ended_is_reported_not_trained_again(tmp_path):
+    """Tune restarts a trial whose end its saved state missed (interrupted between the final
+    report and the state's save): the ended run directory is not retrained or rewritten, and
+    its final evaluation is reported from summary.json."""
+    sweep = write_sweep(tmp_path / "s.yaml", 512)
+    storage = tmp_path / "sweeps"
+    code, _, err = finish(cli(str(sweep), "--storage", str(storage)))
+    assert code == 0, err[-3000:]
+    (sweep_dir,) = storage.iterdir()
+    run = sweep_dir / "trials" / "seed0"
+    stamps = {f: (run / f).stat().st_mtime_ns for f in ("summary.json", "model.zip")}
+    (sweep_dir / "tune").rename(sweep_dir / "tune.old")  # a Tune state that never saw the end
+    (sweep_dir / "tune").mkdir()
+    res = subprocess.run(
+        [PY, "-c", REFIT, str(sweep_dir)], capture_output=True, text=True, timeout=240
+    )
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert {f: (run / f).stat().st_mtime_ns for f in stamps} == stamps, "the ended run was rerun"
+    (final,) = rows(sweep_dir / "tune" / "seed0")
+    summary = json.loads((run / "summary.json").read_text())
+    assert final["kind"] == "final" and final["timesteps"] == 512
+    assert final["success_rate"] == summary["final_eval"]["success_rate"]
+    assert final["wall_time_s"] == summary["wall_time_s"]
+
+
 @pytest.mark.slow
 def test_search_with_optuna_and_asha_writes_the_best_config(tmp_path):
     space = {

@@ -28,7 +28,7 @@ from scipy import stats
 
 from quadgym.files import atomic_write_bytes, atomic_write_text
 from quadgym.sweeps.spec import SweepSpec
-from quadgym.sweeps.trial import SUCCESS_LEVEL
+from quadgym.sweeps.trial import SUCCESS_LEVEL, read_rows
 
 #: (key, table title, scale for printing, format)
 METRIC_ROWS = (
@@ -81,24 +81,6 @@ def describe(values: Iterable[float | None]) -> dict[str, Any]:
         "ci_low": None if ci is None else ci[0],
         "ci_high": None if ci is None else ci[1],
     }
-
-
-def read_rows(tune_trial_dir: Path) -> tuple[list[dict[str, Any]], dict[str, Any] | None]:
-    """Reported rows of a trial: periodic evaluations (one per timesteps, the last report
-    wins after a retry) and the final report (or None)."""
-    path = Path(tune_trial_dir) / "result.json"
-    evals: dict[int, dict[str, Any]] = {}
-    final = None
-    if path.is_file():
-        for line in path.read_text().splitlines():
-            if not line.strip():
-                continue
-            row = json.loads(line)
-            if row.get("kind") == "final":
-                final = row
-            elif row.get("kind") == "eval":
-                evals[int(row["timesteps"])] = row
-    return [evals[k] for k in sorted(evals)], final
 
 
 def trial_record(name: str, point: str, seed: int | None, sweep_dir: Path, error=None, target=None):
@@ -316,6 +298,5 @@ __all__ = [
     "format_search_table",
     "format_table",
     "iqm",
-    "read_rows",
     "write_results",
 ]

@@ -59,6 +59,34 @@ def _resumable(run_dir: Path) -> bool:
         return False
 
 
+def read_rows(tune_trial_dir: Path) -> tuple[list[dict[str, Any]], dict[str, Any] | None]:
+    """Reported rows of a trial: periodic evaluations (one per timesteps, the last report
+    wins after a retry) and the final report (or None)."""
+    path = Path(tune_trial_dir) / "result.json"
+    evals: dict[int, dict[str, Any]] = {}
+    final = None
+    if path.is_file():
+        for line in path.read_text().splitlines():
+            if not line.strip():
+                continue
+            row = json.loads(line)
+            if row.get("kind") == "final":
+                final = row
+            elif row.get("kind") == "eval":
+                evals[int(row["timesteps"])] = row
+    return [evals[k] for k in sorted(evals)], final
+
+
+def _ended(summary: Mapping[str, Any]) -> bool:
+    """True when ``summary`` (a run's summary.json, or {}) is of a run that ended: it trained
+    to its total (or a scheduler stopped it) and was not interrupted. Such a run is not
+    trained again: resuming it would re-evaluate and rewrite a finished run."""
+    if not summary or summary.get("interrupted") or "final_eval" not in summary:
+        return False
+    done = int(summary.get("timesteps", 0)) >= int(summary.get("total_timesteps", 1))
+    return done or summary.get("stopped_early_at") is not None
+
+
 def _node_id() -> str:
     """The Ray node this trial runs on (reported, so a cluster user sees where it ran)."""
     import ray
@@ -209,14 +237,20 @@ def run_trial(
         state = {}
     prev_wall = 0.0
     summary_path = run_dir / "summary.json"
-    if resume and summary_path.is_file():
-        prev_wall = float(json.loads(summary_path.read_text()).get("wall_time_s", 0.0))
+    summary = json.loads(summary_path.read_text()) if resume and summary_path.is_file() else {}
+    if summary:
+        prev_wall = float(summary.get("wall_time_s", 0.0))
         state.setdefault("wall_time_s", prev_wall)
     reporter = _Reporter(run_dir, cfg, state, target, stop_at_target)
+    if _ended(summary):  # Tune restarts a trial whose end its state had not recorded yet
+        _, final = read_rows(Path(sweep_dir) / "tune" / name)
+        if final is None or final.get("interrupted"):
+            reporter.final(summary, 0.0)
+        return
     result = train(
         cfg, run_dir=run_dir, resume=resume, progress_bar=False, log=None, on_eval=reporter.on_eval
     )
     reporter.final(result.summary, float(result.summary["wall_time_s"]) - prev_wall)
 
 
-__all__ = ["SUCCESS_LEVEL", "UNREACHED_S", "run_trial", "trial_name"]
+__all__ = ["SUCCESS_LEVEL", "UNREACHED_S", "read_rows", "run_trial", "trial_name"]
