@@ -353,6 +353,20 @@ def deep_merge(base: Mapping[str, Any], update: Mapping[str, Any]) -> dict[str, 
     return out
 
 
+def nested(dotted: Mapping[str, Any]) -> dict[str, Any]:
+    """``{"a.b": 1}`` -> ``{"a": {"b": 1}}`` (through :func:`parse_overrides`' merge rules)."""
+    out: dict[str, Any] = {}
+    for key, value in dotted.items():
+        node: dict[str, Any] = {}
+        cur = node
+        parts = str(key).split(".")
+        for part in parts[:-1]:
+            cur = cur.setdefault(part, {})
+        cur[parts[-1]] = value
+        out = deep_merge(out, node)
+    return out
+
+
 def dump_yaml(obj: Any) -> str:
     """Dataclass or dict -> YAML text (key order kept)."""
     return yaml.safe_dump(to_dict(obj), sort_keys=False)

@@ -1,6 +1,7 @@
 """Race-v0 (quadgym/tasks/race.py): hand-built flights through the env's gate and contact
 checks, config errors, level-2 perturbations."""
 
+import dataclasses
 import subprocess
 import sys
 
@@ -173,6 +174,65 @@ def test_evaluation_flies_the_nominal_track_unless_asked(tmp_path):
     assert mass() == 0.0  # switched off: the env perturbs nothing (test above)
     assert mass(keep_randomization=True) == 0.1
     assert mass(overrides=("randomization.mass=0.05",)) == 0.05
+
+
+@pytest.mark.parametrize("level", [0, 3])
+def test_leg_starts_sit_on_a_leg_heading_to_its_gate_clear_of_every_solid(level):
+    """race.random_start: a share of the episodes starts between gate k-1 (or the track's
+    start) and gate k, facing gate k, with the counter at k; the rest at the track start."""
+    from quadgym.geometry import contacts
+
+    n, race = 600, {"track": "technical", "random_start": 0.6, "level": level}
+    env = QuadVectorEnv(n, task="race", race=race, randomization={"mass": 0.1})
+    env.reset(seed=4)
+    core, f = env.task_core, env.task_state.task_fields
+    batch, counter = core.tracks(f), f["race"][0].astype(int)
+    start, home = f["start"], core.pool_starts[np.zeros(n, int)].T
+    on_leg = np.any(start != home, axis=0) if level == 0 else counter > 0
+    assert 0.4 < on_leg.mean() < 0.6  # 0.6 of them, less the legs a pole blocks
+    g, rows = batch.num_gates, np.arange(n)
+    gate = batch.gate_center_m[rows, counter % g]
+    prev = np.where(
+        (counter == 0)[:, None], start[:3].T, batch.gate_center_m[rows, counter % g - 1]
+    )
+    if level == 0:
+        prev[counter == 0] = home[:3, counter == 0].T
+    leg, to_start = gate - prev, start[:3].T - prev
+    u = np.einsum("ij,ij->i", to_start, leg) / np.einsum("ij,ij->i", leg, leg)
+    off_line = np.linalg.norm(to_start - u[:, None] * leg, axis=1)
+    assert np.all(off_line[on_leg] < 1e-9) and np.all((u[on_leg] > 0.1 - 1e-9) & (u[on_leg] < 0.9))
+    heading = np.arctan2(leg[:, 1], leg[:, 0])
+    assert np.allclose(np.angle(np.exp(1j * (start[3] - heading)))[on_leg], 0.0, atol=1e-9)
+    assert np.all(counter[~on_leg] == 0)
+    assert set(counter[on_leg]) <= set(range(core.total_gates))
+    assert len(set(counter[on_leg])) >= core.total_gates - 1  # every gate (one leg blocked)
+    hit = contacts(batch, np.stack([start[:3].T] * 2), radius_m=core.race.vehicle_radius_m)
+    assert np.all(hit.kind == 0)
+    env.close()
+
+
+def test_random_start_is_training_only(tmp_path):
+    """Off in the periodic/final evaluations of a training run and in quadgym-evaluate of
+    a config that has it (unless kept or set explicitly)."""
+    from quadgym.evaluation.experiment import EvalRequest, resolve
+    from quadgym.training import load_train_config
+
+    cfg = load_train_config("race_ppo", {"env": {"race": {"random_start": 0.5}}})
+    assert cfg.env.race.random_start == 0.5
+    assert cfg.eval_env == dataclasses.replace(
+        cfg.env, race=dataclasses.replace(cfg.env.race, random_start=0.0)
+    )
+    path = tmp_path / "legs.yaml"
+    path.write_text("task: race\nrace: {random_start: 0.5}\n")
+
+    def flown(**req):
+        plan = resolve(EvalRequest(config=str(path), controller=("lqr",), **req), warn=print)
+        return plan.conditions[0][0].config.race.random_start, plan.notes
+
+    value, notes = flown()
+    assert value == 0.0 and any("race.random_start=0.5" in n for n in notes), notes
+    assert flown(keep_randomization=True)[0] == 0.5
+    assert flown(overrides=("race.random_start=0.25",))[0] == 0.25
 
 
 def test_level3_draws_a_random_track_and_its_start_per_episode():

@@ -27,6 +27,7 @@ from quadgym.config import (
     ConfigError,
     deep_merge,
     load_yaml,
+    nested,
     parse_overrides,
     resolve_config_path,
     to_dict,
@@ -42,7 +43,13 @@ from quadgym.evaluation.grid import (
 )
 from quadgym.evaluation.request import EvalRequest
 from quadgym.options import check_options
-from quadgym.tasks.config import TaskConfig, check_episode_steps, packaged_defaults
+from quadgym.tasks.config import (
+    TaskConfig,
+    check_episode_steps,
+    packaged_defaults,
+    training_only_defaults,
+    training_only_values,
+)
 
 BYTES_PER_SAMPLE = (4 * 3 + 2 * 4 + 1) * 8  # recorded numbers per env and step (Trajectories)
 
@@ -210,11 +217,15 @@ def _without_randomization(base, set_task, req, note) -> dict[str, Any]:
         raise RequestError(option, one_line(exc)) from exc
     rnd = to_dict(cfg.randomization)
     off = _zeroed(rnd)
-    if req.keep_randomization or off == rnd:
+    was = [f"{k}={v}" for k, v in rnd.items() if v != off[k]]
+    was += [f"{k}={v}" for k, v in training_only_values(cfg).items()]
+    if req.keep_randomization or not was:
         return base
-    was = ", ".join(f"{k}={v}" for k, v in rnd.items() if v != off[k])
-    note(f"training-time randomization switched off ({was}); --keep-randomization keeps it")
-    return deep_merge(base, {"randomization": off})
+    note(
+        f"training-time randomization switched off ({', '.join(was)}); "
+        "--keep-randomization keeps it"
+    )
+    return deep_merge(base, {"randomization": off} | nested(training_only_defaults(cfg)))
 
 
 def _nominal(cfg: TaskConfig, base: dict[str, Any], run_vehicle) -> QuadrotorParams:

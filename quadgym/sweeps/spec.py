@@ -42,6 +42,7 @@ from quadgym.config import (
     ConfigError,
     deep_merge,
     load_yaml,
+    nested,
     parse_overrides,
     resolve_config_path,
     to_dict,
@@ -128,20 +129,6 @@ class SweepSpec:
         return out
 
 
-def _nested(dotted: Mapping[str, Any]) -> dict[str, Any]:
-    """``{"a.b": 1}`` -> ``{"a": {"b": 1}}`` (through :func:`parse_overrides`' merge rules)."""
-    out: dict[str, Any] = {}
-    for key, value in dotted.items():
-        node: dict[str, Any] = {}
-        cur = node
-        parts = str(key).split(".")
-        for part in parts[:-1]:
-            cur = cur.setdefault(part, {})
-        cur[parts[-1]] = value
-        out = deep_merge(out, node)
-    return out
-
-
 def _label(point: Mapping[str, Any]) -> str:
     """Readable grid-point label: ``mass=0.3,gamma=0.99`` (last key part unless ambiguous)."""
     if not point:
@@ -190,13 +177,13 @@ def _base_mapping(base: Any, set_: Any, overrides: Mapping[str, Any]) -> dict[st
         raise ConfigError(f"base: expected a config name, a path or a mapping, got {base!r}")
     if set_ is not None and not isinstance(set_, Mapping):
         raise ConfigError(f"set: expected a mapping of dotted keys to values, got {set_!r}")
-    return deep_merge(deep_merge(data, _nested(set_ or {})), overrides)
+    return deep_merge(deep_merge(data, nested(set_ or {})), overrides)
 
 
 def trial_config(base: Mapping[str, Any], values: Mapping[str, Any], where: str) -> TrainConfig:
     """``base`` with dotted ``values`` applied, validated (``where`` prefixes the error)."""
     try:
-        return load_train_config(dict(base), _nested(values))
+        return load_train_config(dict(base), nested(values))
     except ConfigError as exc:
         raise ConfigError(f"{where}: {exc}") from None
 

@@ -15,7 +15,7 @@ import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 from quadgym.config import (
     CONFIG_DIR,
@@ -24,6 +24,7 @@ from quadgym.config import (
     deep_merge,
     from_dict,
     load_yaml,
+    nested,
     resolve_config_path,
     to_dict,
 )
@@ -74,6 +75,9 @@ class TaskConfig:
     velocity_control: VelocityControlGains = field(default_factory=VelocityControlGains)
     latency: LatencyConfig = field(default_factory=LatencyConfig)
     asymmetry: AsymmetryConfig = field(default_factory=AsymmetryConfig)
+    # dotted keys of the options that shape training episodes only; an evaluation flies
+    # them at their defaults (training_only_defaults); a task's config class names its own
+    training_only: ClassVar[tuple[str, ...]] = ()
 
     def __post_init__(self) -> None:
         own = registry.get_task(self.task).config_class  # names the registered tasks if unknown
@@ -114,6 +118,45 @@ class TaskConfig:
     def max_steps(self) -> int:
         """Control steps per episode (time limit -> truncation)."""
         return max(1, round(self.episode_s * self.control_hz))
+
+
+def _section(cfg: TaskConfig, dotted: str) -> tuple[Any, str]:
+    """The config section holding a dotted key and the key's last name."""
+    *path, name = dotted.split(".")
+    for part in path:
+        cfg = getattr(cfg, part)
+    return cfg, name
+
+
+def training_only_defaults(cfg: TaskConfig) -> dict[str, Any]:
+    """The ``training_only`` options of ``cfg`` not at their defaults: ``{dotted key:
+    default}`` (``{"race.random_start": 0.0}``)."""
+    out: dict[str, Any] = {}
+    for key in type(cfg).training_only:
+        section, name = _section(cfg, key)
+        default = {f.name: f.default for f in dataclasses.fields(section)}[name]
+        if getattr(section, name) != default:
+            out[key] = default
+    return out
+
+
+def training_only_values(cfg: TaskConfig) -> dict[str, Any]:
+    """The values of ``cfg`` at the keys of :func:`training_only_defaults`."""
+    return {k: getattr(*_section(cfg, k)) for k in training_only_defaults(cfg)}
+
+
+def for_evaluation(cfg: TaskConfig) -> TaskConfig:
+    """``cfg`` with its training-only options at their defaults (the env an evaluation flies,
+    during training and in ``quadgym-evaluate``)."""
+
+    def put(obj, update: Mapping[str, Any]):
+        changes = {
+            k: put(getattr(obj, k), v) if isinstance(v, Mapping) else v for k, v in update.items()
+        }
+        return dataclasses.replace(obj, **changes)
+
+    update = training_only_defaults(cfg)
+    return put(cfg, nested(update)) if update else cfg
 
 
 def load_task_config(task: str = "hover", config: Any = None, **overrides) -> TaskConfig:
@@ -243,11 +286,14 @@ __all__ = [
     "TaskConfig",
     "TerminationConfig",
     "check_episode_steps",
+    "for_evaluation",
     "load_task_config",
     "nonneg",
     "packaged_defaults",
     "randomizes",
     "resolve_vehicle",
     "resolve_vehicle_section",
+    "training_only_defaults",
+    "training_only_values",
     "with_vehicle_rates",
 ]

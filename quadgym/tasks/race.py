@@ -78,6 +78,7 @@ from quadgym.tasks.race_tracks import (
     POLE_ROWS,
     TRACK_FIELDS,
     RaceTracks,
+    leg_starts,
     pack_tracks,
     take,
     unpack_tracks,
@@ -163,11 +164,19 @@ class RaceTask(Task):
 
     # ------------------------------------------------------------ episodes
     def initial_fields(self, rng: np.random.Generator, n: int) -> dict:
-        """Each env's track (level 3: drawn from the pool; level 2: perturbed), its start."""
+        """Each env's track (level 3: drawn from the pool; level 2: perturbed), its start
+        (with ``race.random_start``, a share of them on the track's legs: training only)."""
+        rc = self.race
         tracks, idx = self.world.initial_fields(rng, n)
+        start, stats = self.pool_starts[idx].T.copy(), initial_stats(n, rc.max_clearance_m)
+        if rc.random_start > 0.0:
+            batch = self.world.batch(tracks)
+            start, stats[COUNTER] = leg_starts(
+                batch, rng, start, rc.random_start, self.laps, rc.vehicle_radius_m
+            )
         return tracks | {
-            "start": self.pool_starts[idx].T.copy(),
-            "race": initial_stats(n, self.race.max_clearance_m),
+            "start": start,
+            "race": stats,
             "lap_end_s": np.full((self.laps, n), np.nan),
         }
 

@@ -49,6 +49,7 @@ class RaceConfig:
     generator: GeneratorConfig = field(default_factory=GeneratorConfig)
     random_pool: int = 64
     random_seed: int = 0
+    random_start: float = 0.0  # training only (evaluation sets 0): the share of leg starts
     reward: RaceRewardConfig = field(default_factory=RaceRewardConfig)
 
     def __post_init__(self) -> None:
@@ -63,6 +64,8 @@ class RaceConfig:
             value = getattr(self, key)
             ok = isinstance(value, int) and not isinstance(value, bool) and low <= value <= high
             check(ok, f"race.{key}", f"an integer in [{low}, {high}]", value)
+        ok = isinstance(self.random_start, (int, float)) and 0.0 <= self.random_start <= 1.0
+        check(ok, "race.random_start", "a number in [0, 1]", self.random_start)
         for key in ("vehicle_radius_m", "obstacle_range_m", "range_max_m", "max_clearance_m"):
             value = getattr(self, key)
             check(math.isfinite(value) and value > 0, f"race.{key}", "a finite number > 0", value)
@@ -80,6 +83,8 @@ class RaceConfig:
 @dataclass(frozen=True)
 class RaceTaskConfig(TaskConfig):
     """TaskConfig with the ``race`` section."""
+
+    training_only = ("race.random_start",)
 
     race: RaceConfig = field(default_factory=RaceConfig)
 

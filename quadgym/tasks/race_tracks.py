@@ -19,10 +19,12 @@ import numpy as np
 from quadgym.geometry import (
     TrackBatch,
     clearance_grid,
+    contacts,
     perturb,
     perturbation_slack,
     random_track,
 )
+from quadgym.geometry.collisions import NONE
 from quadgym.tasks.race_config import RaceConfig
 
 GATE_ROWS, POLE_ROWS, BOX_ROWS = 9, 4, 7  # packed floats per gate, pole, box
@@ -76,6 +78,39 @@ def unpack_tracks(fields: dict, laps: int) -> TrackBatch:
         box_yaw_rad=b[..., 6],
         laps=laps,
     )
+
+
+def leg_starts(
+    batch: TrackBatch,
+    rng: np.random.Generator,
+    start: np.ndarray,
+    fraction: float,
+    laps: int,
+    radius_m: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Training starts on the legs of the envs' tracks (``race.random_start``).
+
+    Each env, with probability ``fraction``, starts at a uniform point (10-90 %) of a random
+    leg: the straight line to gate k's centre from gate k-1's (from the track start for the
+    first gate of the first lap), heading to gate k, its gate counter at that gate (any lap).
+    The rest, and every leg point whose sphere of ``radius_m`` touches a solid or the ground,
+    start at their track start ``start`` ``(4, N)`` (NED m, yaw rad). Returns the starts
+    ``(4, N)`` and the gate counters ``(N,)``.
+    """
+    n, g = batch.num_envs, batch.num_gates
+    counter = rng.integers(g * laps, size=n)
+    leg = rng.random(n) < fraction
+    u = rng.uniform(0.1, 0.9, size=n)
+    rows = np.arange(n)
+    centre = batch.gate_center_m[rows, counter % g]
+    prev = batch.gate_center_m[rows, (counter - 1) % g]
+    prev = np.where((counter == 0)[:, None], start[:3].T, prev)
+    point = prev + u[:, None] * (centre - prev)
+    ahead = centre - point
+    pose = np.concatenate([point, np.arctan2(ahead[:, 1], ahead[:, 0])[:, None]], axis=1).T
+    hit = contacts(batch, np.stack([point, point]), radius_m=radius_m, exact_clearance=False)
+    leg &= hit.kind == NONE
+    return np.where(leg, pose, start), np.where(leg, counter, 0)
 
 
 def take(batch: TrackBatch, idx) -> TrackBatch:

@@ -229,7 +229,7 @@ def _set_up(cfg: TrainConfig, run_dir, resume: bool, log, allow_missing_vn: bool
     check_writable(t.run_root if run_dir is None else run_dir, "run directory")
     # Set-up errors (a bad vehicle, ...) happen here, before the directory is touched.
     train_env = make_vec_env(cfg, t.num_envs, t.seed)
-    eval_env = make_env(cfg.env, t.eval_episodes, vehicle=cfg.vehicle)
+    eval_env = make_env(cfg.eval_env, t.eval_episodes, vehicle=cfg.vehicle)
     try:
         run_dir, lock = _open_run_dir(cfg, run_dir, resume)
     except BaseException:
@@ -303,7 +303,7 @@ def _learn(cfg, run: _Run, t0: float, signals, log, extra_callbacks, on_eval, pr
     callbacks: list[Any] = [cb.StopWhen(lambda: signals.received is not None)]
     if t.eval_freq > 0:
         eval_cb = cb.PeriodicEval(
-            cfg.env,
+            cfg.eval_env,
             t.eval_freq,
             t.eval_episodes,
             t.resolved_eval_seed,
@@ -354,7 +354,9 @@ def _save(cfg, run: _Run, t0: float, signals, eval_cb, resume: bool, log) -> dic
     seg_steps = model.num_timesteps - run.steps0
     if seg_steps > 0 or run.point is None or run.point.model != run.dir / "model.zip":
         cb.save_policy(model, run.dir, "model.zip")
-    final = cb.evaluate_policy(model, cfg.env, t.eval_episodes, t.resolved_eval_seed, run.eval_env)
+    final = cb.evaluate_policy(
+        model, cfg.eval_env, t.eval_episodes, t.resolved_eval_seed, run.eval_env
+    )
     history = run.prev_rows + (eval_cb.history if eval_cb is not None else [])
     write_json(run.dir / EVALUATIONS, {"evaluations": history})
     summary = {

@@ -84,8 +84,9 @@ def best_so_far(run_dir: Path, prev: dict[str, Any], cfg: TrainConfig, eval_env,
     vn, t = zp.with_name("vecnormalize.pkl"), cfg.train
     try:
         normalizer = ObsNormalizer.from_pickle(vn) if vn.is_file() else None
-        agent = PPOAgent(PPO.load(str(zp), device="cpu"), normalizer, cfg.env, name="best")
-        traj = rollout(agent, cfg.env, t.eval_episodes, t.resolved_eval_seed, env=eval_env)
+        env = cfg.eval_env
+        agent = PPOAgent(PPO.load(str(zp), device="cpu"), normalizer, env, name="best")
+        traj = rollout(agent, env, t.eval_episodes, t.resolved_eval_seed, env=eval_env)
     except Exception as exc:  # damaged: the next evaluation replaces it
         log(f"{zp} cannot be evaluated ({type(exc).__name__}: {exc}); it will be replaced")
         return None

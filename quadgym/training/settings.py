@@ -36,7 +36,12 @@ from quadgym.config import (
     resolve_config_path,
 )
 from quadgym.dynamics import QuadrotorParams
-from quadgym.tasks.config import TaskConfig, check_episode_steps, resolve_vehicle_section
+from quadgym.tasks.config import (
+    TaskConfig,
+    check_episode_steps,
+    for_evaluation,
+    resolve_vehicle_section,
+)
 from quadgym.training import curriculum
 from quadgym.training.curriculum import CurriculumStage
 from quadgym.training.policy import PolicyKwargsConfig
@@ -210,6 +215,12 @@ class TrainConfig:
     def env_at(self, timesteps: int) -> TaskConfig:
         """The training env's task config at ``timesteps`` total steps."""
         return curriculum.env_at(self.env, self.curriculum, timesteps)
+
+    @property
+    def eval_env(self) -> TaskConfig:
+        """The task config the periodic and final evaluations fly: ``env`` with its
+        training-only options at their defaults (:func:`~quadgym.tasks.config.for_evaluation`)."""
+        return for_evaluation(self.env)
 
     def __post_init__(self) -> None:
         rollout = self.ppo.n_steps * self.train.num_envs
