@@ -181,6 +181,7 @@ def test_leg_starts_sit_on_a_leg_heading_to_its_gate_clear_of_every_solid(level)
     """race.random_start: a share of the episodes starts between gate k-1 (or the track's
     start) and gate k, facing gate k, with the counter at k; the rest at the track start."""
     from quadgym.geometry import contacts
+    from quadgym.tasks.race_tracks import LEG_START_CLEARANCE_M
 
     n, race = 600, {"track": "technical", "random_start": 0.6, "level": level}
     env = QuadVectorEnv(n, task="race", race=race, randomization={"mass": 0.1})
@@ -206,7 +207,8 @@ def test_leg_starts_sit_on_a_leg_heading_to_its_gate_clear_of_every_solid(level)
     assert np.all(counter[~on_leg] == 0)
     assert set(counter[on_leg]) <= set(range(core.total_gates))
     assert len(set(counter[on_leg])) >= core.total_gates - 1  # every gate (one leg blocked)
-    hit = contacts(batch, np.stack([start[:3].T] * 2), radius_m=core.race.vehicle_radius_m)
+    near = core.race.vehicle_radius_m + LEG_START_CLEARANCE_M
+    hit = contacts(batch, np.stack([start[:3].T] * 2), radius_m=near)
     assert np.all(hit.kind == 0)
     env.close()
 

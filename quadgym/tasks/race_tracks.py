@@ -29,6 +29,7 @@ from quadgym.tasks.race_config import RaceConfig
 
 GATE_ROWS, POLE_ROWS, BOX_ROWS = 9, 4, 7  # packed floats per gate, pole, box
 TRACK_FIELDS = ("track_gates", "track_poles", "track_boxes")
+LEG_START_CLEARANCE_M = 0.3  # a leg start's vehicle sphere keeps this far from every solid
 
 
 def pack_tracks(batch: TrackBatch) -> dict[str, np.ndarray]:
@@ -93,8 +94,8 @@ def leg_starts(
     Each env, with probability ``fraction``, starts at a uniform point (10-90 %) of a random
     leg: the straight line to gate k's centre from gate k-1's (from the track start for the
     first gate of the first lap), heading to gate k, its gate counter at that gate (any lap).
-    The rest, and every leg point whose sphere of ``radius_m`` touches a solid or the ground,
-    start at their track start ``start`` ``(4, N)`` (NED m, yaw rad). Returns the starts
+    The rest, and every leg point whose sphere of ``radius_m`` comes within
+    ``LEG_START_CLEARANCE_M`` of a solid or the ground, start at their track start ``start`` ``(4, N)`` (NED m, yaw rad). Returns the starts
     ``(4, N)`` and the gate counters ``(N,)``.
     """
     n, g = batch.num_envs, batch.num_gates
@@ -108,7 +109,8 @@ def leg_starts(
     point = prev + u[:, None] * (centre - prev)
     ahead = centre - point
     pose = np.concatenate([point, np.arctan2(ahead[:, 1], ahead[:, 0])[:, None]], axis=1).T
-    hit = contacts(batch, np.stack([point, point]), radius_m=radius_m, exact_clearance=False)
+    near = radius_m + LEG_START_CLEARANCE_M
+    hit = contacts(batch, np.stack([point, point]), radius_m=near, exact_clearance=False)
     leg &= hit.kind == NONE
     return np.where(leg, pose, start), np.where(leg, counter, 0)
 
