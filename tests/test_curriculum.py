@@ -58,6 +58,23 @@ def test_switching_before_reset_equals_building_with_it():
     np.testing.assert_array_equal(a.task_state.coeffs.inv_m, b.task_state.coeffs.inv_m)
 
 
+def test_a_fleet_switches_its_swap_radius_like_a_fleet_built_with_it():
+    """A curriculum stage of a fleet task (its K drones are one episode) is checked and
+    applied like any other: the next episodes start on the stage's circle."""
+    fleet = lambda r: {"num_drones": 4, "swap": {"radius_m": r}}  # noqa: E731
+    a = QuadVectorEnv(8, task="swap", fleet=fleet(4.0))
+    a.set_task_config(fleet=fleet(1.5))
+    b = QuadVectorEnv(8, task="swap", fleet=fleet(1.5))
+    np.testing.assert_array_equal(a.reset(seed=3)[0], b.reset(seed=3)[0])
+    centre = np.asarray(a.cfg.fleet.centre_m)
+    radial = np.linalg.norm(a.task_state.targets[0, :2].T - centre[:2], axis=1)
+    np.testing.assert_allclose(radial, 1.5, atol=1e-9)
+    cfg = load_train_config(
+        "swap_ppo", {"curriculum": [{"until_timesteps": 1000, "env": {"fleet": fleet(1.5)}}]}
+    )
+    assert cfg.env_at(0).fleet.swap.radius_m == 1.5 and cfg.env_at(1000).fleet.swap.radius_m == 4
+
+
 def test_a_switched_episode_limit_applies_to_running_episodes():
     env = QuadVectorEnv(2, episode_s=2.0)
     env.reset(seed=0)

@@ -39,8 +39,9 @@ def interface_changes(old, new) -> list[str]:
         diffs.append("observation bounds differ")
     if diffs:
         return diffs
-    sa = structure(old.initial(np.random.default_rng(0), 1))
-    sb = structure(new.initial(np.random.default_rng(0), 1))
+    rows = old.episode_rows(a)  # one episode: a fleet's K drones
+    sa = structure(old.initial(np.random.default_rng(0), rows))
+    sb = structure(new.initial(np.random.default_rng(0), rows))
     return [
         _named_changes("randomized vehicle fields", sa[k], sb[k])
         if k == "randomized"
