@@ -140,6 +140,30 @@ def test_crazyflie_preset_needs_a_fast_control_rate_and_physics_step():
     assert params.layout == "x" and params.tau_motor_down_s > params.tau_motor_s
 
 
+@pytest.mark.parametrize("tau_scale", [0.5, 1.0, 2.0])  # hover_crazyflie_ppo's tau_motor range
+def test_crazyflie_rotor_flight_at_one_substep_is_the_fine_integration(tau_scale):
+    """configs/hover_crazyflie_ppo.yaml trains at 1 physics substep of 10 ms: 1 s of rotor
+    commands within 2 % of hover ends within 0.1 mm (and 1 mrad) of 32 substeps."""
+    base = QuadrotorParams.from_yaml("crazyflie2")
+    params = base.replace(
+        tau_motor_s=tau_scale * base.tau_motor_s,
+        tau_motor_down_s=tau_scale * base.tau_motor_down_s,
+    )
+    rng = np.random.default_rng(0)
+    n, dt = 16, 1.0 / params.control_hz
+    hover = params.omega_hover_rad_s / params.motor_gain
+    cmds = hover * (1.0 + 0.02 * rng.uniform(-1.0, 1.0, (round(1.0 / dt), n, 4)))
+    start = np.repeat(hover_state(params).reshape(1, -1), n, axis=0)
+    coarse, fine = start.copy(), start.copy()
+    one, many = QuadrotorDynamics(params, dt, 1), QuadrotorDynamics(params, dt, 32)
+    for cmd in cmds:
+        coarse, fine = one.step(coarse, cmd), many.step(fine, cmd)
+    moved = np.abs(fine[:, S.POSITION] - start[:, S.POSITION]).max()
+    assert moved > 0.3  # the commands do move the vehicle (0.45-0.8 m)
+    assert np.abs(coarse[:, S.POSITION] - fine[:, S.POSITION]).max() < 1e-4
+    assert np.abs(coarse[:, S.EULER] - fine[:, S.EULER]).max() < 1e-3
+
+
 # ------------------------------------------------------------------------ motor lag
 @pytest.mark.parametrize("name", ["crazyflie2", "iron_drone"])
 def test_asymmetric_lag_step_up_and_down_reach_63_percent_at_their_time_constants(name):

@@ -10,6 +10,11 @@ env:
   task: hover
   vehicle: crazyflie2
   action_mode: rotor
+  # 1 physics substep of 10 ms instead of the preset's 5 (the firmware's 500 Hz rate loop,
+  # which rotor commands do not use): 1 s of flight under the config's randomization ends
+  # within 0.1 mm of 32 substeps (tests/test_vehicles.py), and the env steps 5x faster. At
+  # 75 s (seeds 0-4) 82-100 % / 2.9-7.9 cm, where 5 substeps reached 6-97 % / 4.9-16 cm.
+  physics_substeps: 1
   episode_s: 5.0
   # Start spread (uniform per component) kept: as hard as L2F's in another way (L2F,
   # include/learning_to_fly/simulator/parameters/init/default.h: +-0.2 m, up to 90 deg,
@@ -38,7 +43,8 @@ ppo:
   learning_rate: lin_5.0e-4
   n_steps: 64                   # x 128 envs = 8192 transitions per update
   batch_size: 1024              # 2x the gradient steps per rollout, as hover_ppo.yaml: at 75 s
-                                # (seeds 0-4) 6-97 % / 4.9-16 cm, with 2048 0-41 % / 12-31 cm
+                                # (seeds 0-4, 5 substeps) 6-97 % / 4.9-16 cm, with 2048
+                                # 0-41 % / 12-31 cm
   n_epochs: 5
   gamma: 0.99
   gae_lambda: 0.98

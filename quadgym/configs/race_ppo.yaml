@@ -7,10 +7,13 @@ env:
   task: race
   action_mode: ctbr           # a0 -> thrust m g (1 + a0); a1..3 -> body rates * max_rate_rad_s
   physics_substeps: 2         # the rate loop and the gate/contact checks at 100 Hz
+  race:
+    random_start: 0.5         # half the training episodes start on a leg (evaluation: none)
+    reward: {body_rate: 0.0, collision: 5.0}   # docs/racing.md "PPO": what was measured
 ppo:
-  learning_rate: lin_3.0e-4
-  n_steps: 128                # x 128 envs = 16384 transitions per update
-  batch_size: 4096
+  learning_rate: lin_5.0e-4
+  n_steps: 64                 # x 128 envs = 8192 transitions per update
+  batch_size: 1024            # hover's lesson: 8 minibatches per epoch (docs/racing.md "PPO")
   n_epochs: 5
   gamma: 0.99
   gae_lambda: 0.95
@@ -22,9 +25,10 @@ ppo:
     net_arch: [128, 128]
     activation_fn: tanh
     log_std_init: -1.0
+    optimizer_kwargs: {fused: true}  # torch's fused Adam: the same update, fewer calls
 train:
   num_envs: 128
-  total_timesteps: 19988480     # 1220 rollouts of 16384
+  total_timesteps: 19988480     # 2440 rollouts of 8192
   seed: 0
   normalize_obs: true
   normalize_reward: true
