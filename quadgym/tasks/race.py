@@ -28,6 +28,11 @@ so ``quadgym evaluate`` (which switches that section off) flies the nominal trac
 track per episode, drawn from a pool of ``race.random_pool`` tracks generated from
 ``race.random_seed`` by ``race.generator`` (another seed: tracks never seen).
 
+Training starts (``race.random_start``, training only): that share of the episodes starts on
+a random leg of the env's track, heading to its gate with the counter at it
+(:func:`~quadgym.tasks.race_tracks.leg_starts`); evaluations fly without it
+(:func:`quadgym.tasks.config.for_evaluation`).
+
 Observation: the usual layout plus ``gates`` (the next ``race.next_gates`` gates' centre and
 normal in the body frame, :func:`~quadgym.geometry.next_gates_body`), ``obstacles`` (the
 nearest ``race.obstacles`` poles/boxes: body-frame vector to the closest point and its
