@@ -6,11 +6,12 @@
 # ppo (SB3 PPO keyword arguments), train (quadgym.training.TrainSettings).
 env:
   task: swap
-  fleet: {num_drones: 4}
+  # proximity 2 (the task's 1): the failures left at 1 were collisions (docs/fleets.md)
+  fleet: {num_drones: 4, proximity_penalty: 2.0}
 ppo:
   learning_rate: lin_5.0e-4
   n_steps: 64                 # x 256 rows = 16384 transitions per update
-  batch_size: 4096
+  batch_size: 1024            # 16 minibatches per epoch, hover's lesson (4096: 0 % after 15M)
   n_epochs: 5
   gamma: 0.99
   gae_lambda: 0.98
@@ -22,9 +23,10 @@ ppo:
     net_arch: [128, 128]
     activation_fn: tanh
     log_std_init: -1.0
+    optimizer_kwargs: {fused: true}  # torch's fused Adam: the same update, fewer calls
 train:
   num_envs: 256
-  total_timesteps: 5013504   # ~40 min measured under load here (benchmarks/bench_fleet.py)
+  total_timesteps: 18006016  # 1099 rollouts: 1420 s here at reference 2.1-2.2 s (~9.7 min nominal)
   seed: 0
   normalize_obs: true
   normalize_reward: true
