@@ -95,8 +95,9 @@ def leg_starts(
     leg: the straight line to gate k's centre from gate k-1's (from the track start for the
     first gate of the first lap), heading to gate k, its gate counter at that gate (any lap).
     The rest, and every leg point whose sphere of ``radius_m`` comes within
-    ``LEG_START_CLEARANCE_M`` of a solid or the ground, start at their track start ``start`` ``(4, N)`` (NED m, yaw rad). Returns the starts
-    ``(4, N)`` and the gate counters ``(N,)``.
+    ``LEG_START_CLEARANCE_M`` of a solid or the ground, start at their track start
+    ``start`` ``(4, N)`` (NED m, yaw rad). Returns the starts ``(4, N)`` and the gate
+    counters ``(N,)``.
     """
     n, g = batch.num_envs, batch.num_gates
     counter = rng.integers(g * laps, size=n)
