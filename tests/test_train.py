@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 import os
@@ -108,8 +109,8 @@ def test_summary_and_config_are_complete(first_run):
 
     data = yaml.safe_load((first_run / "config.yaml").read_text())
     assert set(data) == {"env", "ppo", "train", "vehicle"}
-    assert set(data["env"]) == set(TaskConfig.__dataclass_fields__)  # fully expanded
-    assert set(data["vehicle"]) == set(QuadrotorParams.__dataclass_fields__)  # by value
+    assert set(data["env"]) == {f.name for f in dataclasses.fields(TaskConfig)}  # fully expanded
+    assert set(data["vehicle"]) == {f.name for f in dataclasses.fields(QuadrotorParams)}
     assert data["ppo"]["n_steps"] == 16 and data["train"]["seed"] == 3
     assert data["env"]["episode_s"] == 1.0
     assert build_train_config(data) == load_train_config(first_run / "config.yaml")
