@@ -47,8 +47,7 @@ from quadgym.tasks.config import (
     TaskConfig,
     check_episode_steps,
     packaged_defaults,
-    training_only_defaults,
-    training_only_values,
+    training_only_changes,
 )
 
 BYTES_PER_SAMPLE = (4 * 3 + 2 * 4 + 1) * 8  # recorded numbers per env and step (Trajectories)
@@ -217,15 +216,17 @@ def _without_randomization(base, set_task, req, note) -> dict[str, Any]:
         raise RequestError(option, one_line(exc)) from exc
     rnd = to_dict(cfg.randomization)
     off = _zeroed(rnd)
+    training_only = training_only_changes(cfg)
     was = [f"{k}={v}" for k, v in rnd.items() if v != off[k]]
-    was += [f"{k}={v}" for k, v in training_only_values(cfg).items()]
+    was += [f"{k}={value}" for k, (value, _) in training_only.items()]
     if req.keep_randomization or not was:
         return base
     note(
         f"training-time randomization switched off ({', '.join(was)}); "
         "--keep-randomization keeps it"
     )
-    return deep_merge(base, {"randomization": off} | nested(training_only_defaults(cfg)))
+    defaults = nested({k: default for k, (_, default) in training_only.items()})
+    return deep_merge(base, {"randomization": off} | defaults)
 
 
 def _nominal(cfg: TaskConfig, base: dict[str, Any], run_vehicle) -> QuadrotorParams:

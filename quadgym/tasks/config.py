@@ -76,7 +76,7 @@ class TaskConfig:
     latency: LatencyConfig = field(default_factory=LatencyConfig)
     asymmetry: AsymmetryConfig = field(default_factory=AsymmetryConfig)
     # dotted keys of the options that shape training episodes only; an evaluation flies
-    # them at their defaults (training_only_defaults); a task's config class names its own
+    # them at their defaults (for_evaluation); a task's config class names its own
     training_only: ClassVar[tuple[str, ...]] = ()
 
     def __post_init__(self) -> None:
@@ -128,21 +128,16 @@ def _section(cfg: TaskConfig, dotted: str) -> tuple[Any, str]:
     return cfg, name
 
 
-def training_only_defaults(cfg: TaskConfig) -> dict[str, Any]:
+def training_only_changes(cfg: TaskConfig) -> dict[str, tuple[Any, Any]]:
     """The ``training_only`` options of ``cfg`` not at their defaults: ``{dotted key:
-    default}`` (``{"race.random_start": 0.0}``)."""
-    out: dict[str, Any] = {}
+    (value, default)}`` (``{"race.random_start": (0.5, 0.0)}``)."""
+    out: dict[str, tuple[Any, Any]] = {}
     for key in type(cfg).training_only:
         section, name = _section(cfg, key)
         default = {f.name: f.default for f in dataclasses.fields(section)}[name]
         if getattr(section, name) != default:
-            out[key] = default
+            out[key] = (getattr(section, name), default)
     return out
-
-
-def training_only_values(cfg: TaskConfig) -> dict[str, Any]:
-    """The values of ``cfg`` at the keys of :func:`training_only_defaults`."""
-    return {k: getattr(*_section(cfg, k)) for k in training_only_defaults(cfg)}
 
 
 def for_evaluation(cfg: TaskConfig) -> TaskConfig:
@@ -155,7 +150,7 @@ def for_evaluation(cfg: TaskConfig) -> TaskConfig:
         }
         return dataclasses.replace(obj, **changes)
 
-    update = training_only_defaults(cfg)
+    update = {k: default for k, (_, default) in training_only_changes(cfg).items()}
     return put(cfg, nested(update)) if update else cfg
 
 
@@ -293,7 +288,6 @@ __all__ = [
     "randomizes",
     "resolve_vehicle",
     "resolve_vehicle_section",
-    "training_only_defaults",
-    "training_only_values",
+    "training_only_changes",
     "with_vehicle_rates",
 ]

@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass, field
 from functools import cached_property
 
-from quadgym.config import ConfigError
+from quadgym.config import ConfigError, check_number
 from quadgym.geometry import GeneratorConfig, PerturbConfig, Track, load_track
 from quadgym.tasks.config import TaskConfig, check, nonneg
 
@@ -64,8 +64,7 @@ class RaceConfig:
             value = getattr(self, key)
             ok = isinstance(value, int) and not isinstance(value, bool) and low <= value <= high
             check(ok, f"race.{key}", f"an integer in [{low}, {high}]", value)
-        ok = isinstance(self.random_start, (int, float)) and 0.0 <= self.random_start <= 1.0
-        check(ok, "race.random_start", "a number in [0, 1]", self.random_start)
+        check_number("race.random_start", self.random_start, ge=0.0, le=1.0)
         for key in ("vehicle_radius_m", "obstacle_range_m", "range_max_m", "max_clearance_m"):
             value = getattr(self, key)
             check(math.isfinite(value) and value > 0, f"race.{key}", "a finite number > 0", value)
