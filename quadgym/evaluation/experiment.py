@@ -221,10 +221,8 @@ def _without_randomization(base, set_task, req, note) -> dict[str, Any]:
     was += [f"{k}={value}" for k, (value, _) in training_only.items()]
     if req.keep_randomization or not was:
         return base
-    note(
-        f"training-time randomization switched off ({', '.join(was)}); "
-        "--keep-randomization keeps it"
-    )
+    off_now = ", ".join(was)
+    note(f"training-time randomization switched off ({off_now}); --keep-randomization keeps it")
     defaults = nested({k: default for k, (_, default) in training_only.items()})
     return deep_merge(base, {"randomization": off} | defaults)
 
