@@ -213,6 +213,33 @@ def test_leg_starts_sit_on_a_leg_heading_to_its_gate_clear_of_every_solid(level)
     env.close()
 
 
+def test_leg_starts_fly_towards_their_gate_at_up_to_the_start_speed():
+    """race.random_start_speed_m_s: a leg start's world velocity points at its gate's centre
+    with a speed in [0, max] (spread over the range); starts off the legs are at rest."""
+    n, top = 400, 6.0
+    race = {"track": "loop4", "random_start": 0.7, "random_start_speed_m_s": top}
+    env = QuadVectorEnv(n, task="race", race=race, init={"velocity_m_s": 0.0})
+    env.reset(seed=2)
+    core, f = env.task_core, env.task_state.task_fields
+    _, vel = core.kinematics(env.task_state.x)
+    vel = np.asarray(vel)
+    counter, start = f["race"][0].astype(int), f["start"]
+    on_leg = np.any(start != core.pool_starts[np.zeros(n, int)].T, axis=0)
+    assert on_leg.sum() > 0.4 * n
+    gate = core.tracks(f).gate_center_m[np.arange(n), counter % core.world.pool.num_gates].T
+    ahead = gate - start[:3]
+    speed = np.linalg.norm(vel, axis=0)
+    along = np.einsum("in,in->n", vel, ahead)
+    cos = along / np.maximum(speed * np.linalg.norm(ahead, axis=0), 1e-12)
+    assert np.all(cos[on_leg & (speed > 1e-6)] > 1 - 1e-9)
+    assert np.all(speed <= top + 1e-9) and speed[on_leg].max() > 0.8 * top
+    assert np.all(speed[~on_leg] < 1e-9)
+    assert np.allclose(vel, f["start_velocity"], atol=1e-12)
+    env.close()
+    with pytest.raises(ConfigError, match=r"race\.random_start_speed_m_s.*>= 0"):
+        QuadVectorEnv(2, task="race", race={"random_start_speed_m_s": -1.0})
+
+
 def test_random_start_is_training_only(tmp_path):
     """Off in the periodic/final evaluations of a training run and in quadgym-evaluate of
     a config that has it (unless kept or set explicitly)."""

@@ -29,8 +29,9 @@ track per episode, drawn from a pool of ``race.random_pool`` tracks generated fr
 ``race.random_seed`` by ``race.generator`` (another seed: tracks never seen).
 
 Training starts (``race.random_start``, training only): that share of the episodes starts on
-a random leg of the env's track, heading to its gate with the counter at it
-(:func:`~quadgym.tasks.race_tracks.leg_starts`); evaluations fly without it
+a random leg of the env's track, heading to its gate with the counter at it, flying towards
+it at up to ``race.random_start_speed_m_s`` (:func:`~quadgym.tasks.race_tracks.leg_starts`);
+evaluations fly without it
 (:func:`quadgym.tasks.config.for_evaluation`).
 
 Observation: the usual layout plus ``gates`` (the next ``race.next_gates`` gates' centre and
@@ -64,7 +65,7 @@ from quadgym.geometry import (
 from quadgym.geometry.batch import GT
 from quadgym.tasks.base import Task
 from quadgym.tasks.config import TaskConfig
-from quadgym.tasks.core import fly_substeps, norm3
+from quadgym.tasks.core import fly_substeps, norm3, rotation_rows
 from quadgym.tasks.observation import ObservationLayout, ObsTerm
 from quadgym.tasks.race_config import RaceConfig, RaceRewardConfig, RaceTaskConfig
 from quadgym.tasks.race_events import (
@@ -174,13 +175,21 @@ class RaceTask(Task):
         rc = self.race
         tracks, idx = self.world.initial_fields(rng, n)
         start, stats = self.pool_starts[idx].T.copy(), initial_stats(n, rc.max_clearance_m)
+        velocity = np.zeros((3, n))
         if rc.random_start > 0.0:
             batch = self.world.batch(tracks)
-            start, stats[COUNTER] = leg_starts(
-                batch, rng, start, rc.random_start, self.laps, rc.vehicle_radius_m
+            start, stats[COUNTER], velocity = leg_starts(
+                batch,
+                rng,
+                start,
+                rc.random_start,
+                self.laps,
+                rc.vehicle_radius_m,
+                rc.random_start_speed_m_s,
             )
         return tracks | {
             "start": start,
+            "start_velocity": velocity,
             "race": stats,
             "lap_end_s": np.full((self.laps, n), np.nan),
         }
@@ -195,7 +204,16 @@ class RaceTask(Task):
         start = own["start"]
         x[S.POSITION] += start[:3] - home
         x[S.PSI] += start[3]
+        x[S.BODY_VELOCITY] += self._in_state_frame(x, own["start_velocity"])
         return start[None, :3].copy(), x
+
+    def _in_state_frame(self, x: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+        """A world velocity ``(3, N)`` as the state's velocity slots hold it: body frame
+        ``R^T v`` (the simplified model keeps world velocity)."""
+        if self.simplified:
+            return velocity
+        rot = np.asarray(rotation_rows(x[S.EULER])).reshape(3, 3, -1)
+        return np.einsum("jin,jn->in", rot, velocity)
 
     def reset_envs(self, state: TaskState, idx: np.ndarray, fresh: TaskState) -> TaskState:
         """As every task's, but at levels 0-1 the track fields (the one nominal track in

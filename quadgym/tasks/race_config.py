@@ -50,6 +50,7 @@ class RaceConfig:
     random_pool: int = 64
     random_seed: int = 0
     random_start: float = 0.0  # training only (evaluation sets 0): the share of leg starts
+    random_start_speed_m_s: float = 0.0  # training only: leg starts fly at up to this speed
     reward: RaceRewardConfig = field(default_factory=RaceRewardConfig)
 
     def __post_init__(self) -> None:
@@ -65,6 +66,7 @@ class RaceConfig:
             ok = isinstance(value, int) and not isinstance(value, bool) and low <= value <= high
             check(ok, f"race.{key}", f"an integer in [{low}, {high}]", value)
         check_number("race.random_start", self.random_start, ge=0.0, le=1.0)
+        check_number("race.random_start_speed_m_s", self.random_start_speed_m_s, ge=0.0)
         for key in ("vehicle_radius_m", "obstacle_range_m", "range_max_m", "max_clearance_m"):
             value = getattr(self, key)
             check(math.isfinite(value) and value > 0, f"race.{key}", "a finite number > 0", value)
@@ -83,7 +85,7 @@ class RaceConfig:
 class RaceTaskConfig(TaskConfig):
     """TaskConfig with the ``race`` section."""
 
-    training_only = ("race.random_start",)
+    training_only = ("race.random_start", "race.random_start_speed_m_s")
 
     race: RaceConfig = field(default_factory=RaceConfig)
 

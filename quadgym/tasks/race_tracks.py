@@ -88,16 +88,19 @@ def leg_starts(
     fraction: float,
     laps: int,
     radius_m: float,
-) -> tuple[np.ndarray, np.ndarray]:
+    max_speed_m_s: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Training starts on the legs of the envs' tracks (``race.random_start``).
 
     Each env, with probability ``fraction``, starts at a uniform point (10-90 %) of a random
     leg: the straight line to gate k's centre from gate k-1's (from the track start for the
-    first gate of the first lap), heading to gate k, its gate counter at that gate (any lap).
-    The rest, and every leg point whose sphere of ``radius_m`` comes within
-    ``LEG_START_CLEARANCE_M`` of a solid or the ground, start at their track start
-    ``start`` ``(4, N)`` (NED m, yaw rad). Returns the starts ``(4, N)`` and the gate
-    counters ``(N,)``.
+    first gate of the first lap), heading to gate k, its gate counter at that gate (any lap),
+    flying towards gate k's centre at a uniform speed in ``[0, max_speed_m_s]``
+    (``race.random_start_speed_m_s``). The rest, and every leg point whose sphere of
+    ``radius_m`` comes within ``LEG_START_CLEARANCE_M`` of a solid or the ground, start at
+    rest at their track start ``start`` ``(4, N)`` (NED m, yaw rad). Returns the starts
+    ``(4, N)``, the gate counters ``(N,)`` and the start velocities ``(3, N)`` (world NED,
+    m/s; zero off the legs).
     """
     n, g = batch.num_envs, batch.num_gates
     counter = rng.integers(g * laps, size=n)
@@ -113,7 +116,10 @@ def leg_starts(
     near = radius_m + LEG_START_CLEARANCE_M
     hit = contacts(batch, np.stack([point, point]), radius_m=near, exact_clearance=False)
     leg &= hit.kind == NONE
-    return np.where(leg, pose, start), np.where(leg, counter, 0)
+    speed = rng.uniform(0.0, max_speed_m_s, size=n) if max_speed_m_s > 0 else np.zeros(n)
+    unit = ahead / np.maximum(np.linalg.norm(ahead, axis=1, keepdims=True), 1e-12)
+    velocity = np.where(leg, (speed[:, None] * unit).T, 0.0)
+    return np.where(leg, pose, start), np.where(leg, counter, 0), velocity
 
 
 def take(batch: TrackBatch, idx) -> TrackBatch:
