@@ -312,14 +312,62 @@ def euler_rotation(phi, theta, psi):
     return rz @ ry @ rx
 
 
-def test_race_baselines_refuse_other_tasks_and_level3():
+def test_race_baselines_refuse_other_tasks():
     from quadgym.evaluation.baselines import make_controller_agents
 
     (agent,) = make_controller_agents(["minsnap-lqr"], QuadVectorEnv(1).params)
     with pytest.raises(ValueError, match="flies the race task only"):
         agent.check(QuadVectorEnv(1, task="hover"))
-    with pytest.raises(ValueError, match=r"race\.level 3"):
-        agent.check(QuadVectorEnv(1, task="race", race={"level": 3, "random_pool": 2}))
+
+
+def test_race_baselines_fly_each_level3_env_on_the_plan_of_its_own_track():
+    """Level 3: each env's reference is the min-snap plan of the pool track it drew (the
+    task field track_index), from that track's start, the plans evaluated per track."""
+    from quadgym.controllers.minsnap import Limits
+    from quadgym.evaluation.baselines import make_controller_agents
+    from quadgym.evaluation.race_baselines import cached_plan
+
+    env = QuadVectorEnv(6, task="race", race={"level": 3, "random_pool": 2, "random_seed": 3})
+    env.reset(seed=1)
+    (agent,) = make_controller_agents(["minsnap-lqr"], env.params)
+    agent.check(env)
+    agent.reset(env)
+    world, index = env.task_core.world, env.task_state.task_fields["track_index"]
+    assert set(index) == {0, 1}  # both pool tracks flown
+    t = np.linspace(0.0, 3.0, 6)
+    ref = agent.reference(t, env.dt)
+    limits = Limits(max_tilt_rad=agent.tilt_rad, vehicle_radius_m=env.cfg.race.vehicle_radius_m)
+    for i in range(6):
+        plan = cached_plan(world.tracks[index[i]], env.params, limits)
+        alone = plan.trajectory.reference(t[i : i + 1])
+        np.testing.assert_array_equal(ref["position"][i], alone["position"][0])
+        np.testing.assert_array_equal(ref["yaw"][i], alone["yaw"][0])
+    np.testing.assert_array_equal(agent.start, world.pool_starts[index, :3])
+    first = agent.reference(np.zeros(6), env.dt)["position"]
+    np.testing.assert_allclose(first, world.pool_starts[index, :3], atol=1e-9)
+    env.close()
+
+
+def test_min_snap_best_effort_is_the_clearest_plan_where_none_keeps_the_margin():
+    """A random track on which no candidate allocation keeps the margin: plan_track names
+    the best clearance; with best_effort it plans on from that candidate (what the race
+    baselines fly), at least as clear as it, through every gate forwards."""
+    from quadgym.controllers.minsnap import Limits, plan_track
+
+    env = QuadVectorEnv(1, task="race", race={"level": 3, "random_pool": 2, "random_seed": 3})
+    limits = Limits(max_tilt_rad=0.25, vehicle_radius_m=env.cfg.race.vehicle_radius_m)
+    failed = []
+    for track in env.task_core.world.tracks:
+        try:
+            plan_track(track, env.params, limits)
+        except ValueError as exc:
+            failed.append((track, str(exc)))
+    assert failed  # the premise: this pool has such a track
+    track, message = failed[0]
+    plan = plan_track(track, env.params, limits, best_effort=True)
+    best = float(message.rsplit("(best ", 1)[1].split(" m)")[0])
+    assert plan.clearance_m >= best - 5e-4 and np.isfinite(plan.clearance_m)
+    env.close()
 
 
 # ----------------------------------------------------------------- the fast paths, checked

@@ -316,8 +316,15 @@ def plan_track(
     yaw_along_velocity: bool = False,
     betas=(0.5, 0.75, 1.0),
     descent_rounds: int = 2,
+    best_effort: bool = False,
 ) -> RacePlan:
     """Fastest feasible minimum-snap trajectory through ``track`` (module docstring).
+
+    With ``best_effort``, a track on which no candidate keeps the clearance starts the
+    descent from the candidate that comes closest to it instead of raising; the descent
+    takes the first allocation that keeps the margin, then only faster ones, so the plan
+    keeps the margin where a rescaled allocation does and is otherwise that clearest
+    candidate (``clearance_m`` below the margin, negative where the path touches a solid).
 
     Raises:
         ValueError: no candidate allocation keeps the clearance (the message names it).
@@ -326,17 +333,21 @@ def plan_track(
     w = track_waypoints(track)
     dist = np.linalg.norm(np.diff(w, axis=0), axis=1)
     yaw0 = track.start.yaw_rad
-    best, best_beta, worst_clear = None, None, -math.inf
+    best, best_beta, clearest = None, None, (-math.inf, None, None)
     for beta in betas:
         traj = _timed(w, dist**beta, params, limits, yaw0, yaw_along_velocity)
         clear = path_clearance(traj, track, limits)
-        worst_clear = max(worst_clear, clear)
+        if clear > clearest[0]:
+            clearest = (clear, traj, beta)
         if clear >= limits.clearance_m and (best is None or traj.duration_s < best.duration_s):
             best, best_beta = traj, beta
+    keeps = best is not None
+    if best is None and best_effort and clearest[1] is not None:
+        best, best_beta = clearest[1], clearest[2]
     if best is None:
         raise ValueError(
             f"no min-snap allocation keeps {limits.clearance_m} m clearance on "
-            f"track {track.name!r} (best {worst_clear:.3f} m)"
+            f"track {track.name!r} (best {clearest[0]:.3f} m)"
         )
     for _ in range(descent_rounds):
         for i in range(best.durations_s.size):
@@ -344,11 +355,9 @@ def plan_track(
                 shares = best.durations_s.copy()
                 shares[i] *= factor
                 traj = _timed(w, shares, params, limits, yaw0, yaw_along_velocity)
-                if (
-                    traj.duration_s < best.duration_s
-                    and path_clearance(traj, track, limits) >= limits.clearance_m
-                ):
-                    best = traj
+                faster = traj.duration_s < best.duration_s or not keeps
+                if faster and path_clearance(traj, track, limits) >= limits.clearance_m:
+                    best, keeps = traj, True
     return RacePlan(
         best, feasibility(best, params, limits), path_clearance(best, track, limits), best_beta
     )

@@ -8,14 +8,19 @@ the LQR / LQI, whose lag of 0.2-0.3 m clips a frame at 0.35 rad on figure8 and t
 2011, Richter, Bry and Roy 2013), tracked by the flatness-feedforward LQR / LQI or by the
 linear time-varying MPC. The agent reads only the observation: ``err`` is the position
 relative to the track's start (Race-v0's target), so the absolute state is the decoded
-state plus the start; time is counted from the rollout's reset. The track (the nominal
-one, as a racer knows it) comes from the env's ``race.track``; level-2 perturbations are
-not known to it, level 3 (a random track per env) is refused.
+state plus the env's start; time is counted from the rollout's reset. Each env's track is
+the nominal one its episode drew, as a racer knows it (the task field ``track_index`` into
+the pool of :class:`~quadgym.tasks.race_tracks.RaceTracks`: the named track at levels 0-2,
+the episode's random track at level 3); level-2 perturbations are not known to it.
 
-Plans take seconds, so each (track, vehicle, limits) is planned once per process and kept.
+Plans take seconds, so each (track, vehicle, limits) is planned once per process and kept;
+a level-3 evaluation plans every pool track its episodes drew, and the references of the
+envs flying one plan are evaluated together.
 """
 
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 
@@ -28,10 +33,12 @@ _PLANS: dict[tuple, RacePlan] = {}
 
 
 def cached_plan(track, params: QuadrotorParams, limits: Limits) -> RacePlan:
-    """:func:`plan_track` of ``track``, computed once per (track, vehicle, limits)."""
+    """:func:`plan_track` of ``track``, computed once per (track, vehicle, limits); on a
+    track where no allocation keeps the clearance margin (random tracks can have one), the
+    clearest one (``best_effort``): the episode is flown and judged like any other."""
     key = (repr(track), repr(params), limits)
     if key not in _PLANS:
-        _PLANS[key] = plan_track(track, params, limits)
+        _PLANS[key] = plan_track(track, params, limits, best_effort=True)
     return _PLANS[key]
 
 
@@ -53,20 +60,14 @@ class MinSnapRaceAgent(Agent):
     def __init__(self, tracker, name: str, params: QuadrotorParams, tilt_rad: float, horizon):
         self.tracker, self.name, self.params = tracker, name, params
         self.tilt_rad, self.horizon = tilt_rad, horizon
-        self.plan: RacePlan | None = None
-        self.start = np.zeros(3)
+        self.groups: list[tuple[RacePlan, np.ndarray]] = []  # (plan, its env rows)
+        self.start = np.zeros((1, 3))
         self.step = 0
 
     def check(self, env) -> None:
-        """The race task, a nominal or perturbed track (not level 3), the tracker's dt."""
-        race = getattr(env.cfg, "race", None)
-        if race is None:
+        """The race task and the tracker's dt."""
+        if getattr(env.cfg, "race", None) is None:
             raise ValueError(f"controller {self.name!r} flies the race task only (--task race)")
-        if race.level == 3:
-            raise ValueError(
-                f"controller {self.name!r}: race.level 3 draws a random track per episode; "
-                "the min-snap plan (seconds per track) is made for the named track only"
-            )
         dt = getattr(self.tracker, "dt", None) or getattr(
             getattr(self.tracker, "controller", None), "dt", None
         )
@@ -74,23 +75,45 @@ class MinSnapRaceAgent(Agent):
             raise ValueError(f"controller {self.name!r} was built for dt = {dt} s, env {env.dt}")
 
     def reset(self, env) -> None:
-        """Plan (or reuse the plan of) the env's nominal track; clear the tracker."""
-        track = env.cfg.race.nominal_track
+        """Plan (or reuse the plans of) the nominal tracks the envs drew; clear the tracker."""
+        world, fields = env.task_core.world, env.task_state.task_fields
+        index = np.asarray(fields["track_index"], dtype=np.int64)
         limits = Limits(max_tilt_rad=self.tilt_rad, vehicle_radius_m=env.cfg.race.vehicle_radius_m)
-        self.plan = cached_plan(track, self.params, limits)
-        self.start = np.asarray(track.start.position_m, dtype=np.float64)
+        self.groups = [
+            (cached_plan(world.tracks[i], self.params, limits), np.flatnonzero(index == i))
+            for i in np.unique(index)
+        ]
+        short = sum(plan.clearance_m < limits.clearance_m for plan, _ in self.groups)
+        if short:
+            warnings.warn(
+                f"controller {self.name!r}: on {short} of {len(self.groups)} tracks no min-snap "
+                f"plan keeps the {limits.clearance_m} m clearance margin; flying the clearest",
+                stacklevel=2,
+            )
+        self.start = world.pool_starts[index, :3]
         self.step = 0
         reset = getattr(self.tracker, "reset", None)
         if reset is not None:
             reset(np.ones(env.num_envs, dtype=bool))
 
+    def reference(self, t: np.ndarray, dt: float) -> dict[str, np.ndarray]:
+        """Each env's reference at times ``t`` ``(N,)`` on its own plan (with the MPC's
+        horizon): one evaluation per plan, over the rows that fly it."""
+        out: dict[str, np.ndarray] = {}
+        for plan, rows in self.groups:
+            traj, at = plan.trajectory, t[rows]
+            part = traj.horizon(at, self.horizon, dt) if self.horizon else traj.reference(at)
+            for key, value in part.items():
+                if key not in out:
+                    out[key] = np.empty((t.size, *value.shape[1:]))
+                out[key][rows] = value
+        return out
+
     def act(self, obs: np.ndarray, env) -> np.ndarray:
         """The tracker's rotor commands on the plan at the rollout time, as actions."""
         state = env.observation_layout.decode_state(np.asarray(obs))
         state[:, S.POSITION] += self.start
-        t = np.full(state.shape[0], self.step * env.dt)
-        traj = self.plan.trajectory
-        ref = traj.horizon(t, self.horizon, env.dt) if self.horizon else traj.reference(t)
+        ref = self.reference(np.full(state.shape[0], self.step * env.dt), env.dt)
         cmd = self.tracker.act(state, ref["position"], ref["yaw"], reference=ref)
         self.step += 1
         return env.rotor_command_to_action(cmd)

@@ -124,7 +124,14 @@ class RaceTask(Task):
     name = "race"
     env_id = "quadgym/Race-v0"
     config_class = RaceTaskConfig
-    state_fields = ("track_gates", "track_poles", "track_boxes", "start", "race", "lap_end_s")
+    state_fields = (
+        *TRACK_FIELDS,
+        "start",
+        "start_velocity",
+        "track_index",
+        "race",
+        "lap_end_s",
+    )
     reasons = ("collision",)
     summary_columns = (
         ("complete", "completion_mean", "{:.2f}"),
@@ -190,6 +197,7 @@ class RaceTask(Task):
         return tracks | {
             "start": start,
             "start_velocity": velocity,
+            "track_index": idx,  # into the pool (world.tracks): the nominal track flown
             "race": stats,
             "lap_end_s": np.full((self.laps, n), np.nan),
         }

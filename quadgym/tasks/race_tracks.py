@@ -146,6 +146,7 @@ class RaceTracks:
             tracks = [random_track(rng, gen) for _ in range(rc.random_pool)]
         else:
             tracks = [self.track]
+        self.tracks = tuple(tracks)  # the pool's nominal tracks, by index
         self.pool = TrackBatch.stack(tracks)
         self.pool_starts = np.array([[*t.start.position_m, t.start.yaw_rad] for t in tracks])
         self.per_env = perturbs or rc.level == 3  # envs fly tracks of their own
