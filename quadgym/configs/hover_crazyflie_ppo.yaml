@@ -13,7 +13,8 @@ env:
   # 1 physics substep of 10 ms instead of the preset's 5 (the firmware's 500 Hz rate loop,
   # which rotor commands do not use): 1 s of flight under the config's randomization ends
   # within 0.1 mm of 32 substeps (tests/test_vehicles.py), and the env steps 5x faster. At
-  # 75 s (seeds 0-4) 82-100 % / 2.9-7.9 cm, where 5 substeps reached 6-97 % / 4.9-16 cm.
+  # 75 s (seeds 0-4, before the error integral) 82-100 % / 2.9-7.9 cm, where 5 substeps
+  # reached 6-97 % / 4.9-16 cm.
   physics_substeps: 1
   episode_s: 5.0
   # Start spread (uniform per component) kept: as hard as L2F's in another way (L2F,
@@ -28,6 +29,13 @@ env:
     body_rate_rad_s: 0.5
   observation:
     history_steps: 4            # what identifies the motor lag and the delay
+    # The integral of the position error, integrated within 0.2 m of the target (the LQI's
+    # conditional integration): the +-5 % mass and motor gain leave a steady offset that a
+    # memoryless policy cancels only with an error it keeps. At 75 s, seeds 0-4:
+    # 96-100 % / 1.7-3.2 cm, 2 seeds at the target in 56-60 s, where without it
+    # 82-100 % / 2.9-7.9 cm (docs/results.md). Integrating within 0.5 m: 97-99 % / 2.2-3.5 cm.
+    error_integral: true
+    error_integral_radius_m: 0.2
   # 2 m instead of the task's 5 m: the step reward alive - position * |e| turns negative beyond
   # 2 m, so with 5 m a policy that drifts earns less than one that crashes at once and early
   # PPO learned to crash (seed 0: 0 % / 2.1 m median at 600k steps, 39 % / 12 cm at 1.0M;
