@@ -6,9 +6,10 @@
 # ppo (SB3 PPO keyword arguments), train (quadgym.training.TrainSettings).
 env:
   task: swap
-  # proximity 4 (the task's 1): every failure left at 1 was a collision; on 200 unseen swaps
-  # 25 episodes collided at 1, 8 at 2, 3 at 4; at 8 the drones stop ~0.6 m short (docs/fleets.md)
-  fleet: {num_drones: 4, proximity_penalty: 4.0}
+  # proximity 4 from 2 m (the task's 1 from 1.5 m): every failure left at 1 was a collision; on
+  # 200 unseen swaps 25 episodes collided at 1, 8 at 2, 3 at 4 and none at 4 from 2 m (100 %
+  # success); at 8 the drones stop ~0.6 m short (docs/fleets.md "Figures")
+  fleet: {num_drones: 4, proximity_penalty: 4.0, safety_distance_m: 2.0}
 ppo:
   learning_rate: lin_5.0e-4
   n_steps: 64                 # x 256 rows = 16384 transitions per update
@@ -27,7 +28,7 @@ ppo:
     optimizer_kwargs: {fused: true}  # torch's fused Adam: the same update, fewer calls
 train:
   num_envs: 256
-  total_timesteps: 18006016  # 1099 rollouts: 1305 s here at reference 2.0-2.1 s (~9.7 min nominal)
+  total_timesteps: 18006016  # 1099 rollouts: 1305-1522 s here at reference 2.0-2.4 s (~9.5-10 min nominal)
   seed: 0
   normalize_obs: true
   normalize_reward: true
