@@ -33,7 +33,8 @@ env:
     # conditional integration): the +-5 % mass and motor gain leave a steady offset that a
     # memoryless policy cancels only with an error it keeps. At 75 s, seeds 0-4:
     # 96-100 % / 1.7-3.2 cm, 2 seeds at the target in 56-60 s, where without it
-    # 82-100 % / 2.9-7.9 cm (docs/results.md). Integrating within 0.5 m: 97-99 % / 2.2-3.5 cm.
+    # 82-100 % / 2.9-7.9 cm (docs/results.md). Within 0.5 m: 97-99 % / 2.2-3.5 cm; within
+    # 0.1 m: 1-67 % / 7-26 cm.
     error_integral: true
     error_integral_radius_m: 0.2
   # 2 m instead of the task's 5 m: the step reward alive - position * |e| turns negative beyond
