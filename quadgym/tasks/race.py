@@ -31,8 +31,7 @@ track per episode, drawn from a pool of ``race.random_pool`` tracks generated fr
 Training starts (``race.random_start``, training only): that share of the episodes starts on
 a random leg of the env's track, heading to its gate with the counter at it, flying towards
 it at up to ``race.random_start_speed_m_s`` (:func:`~quadgym.tasks.race_tracks.leg_starts`);
-evaluations fly without it
-(:func:`quadgym.tasks.config.for_evaluation`).
+evaluations fly without it (:func:`quadgym.tasks.config.for_evaluation`).
 
 Observation: the usual layout plus ``gates`` (the next ``race.next_gates`` gates' centre and
 normal in the body frame, :func:`~quadgym.geometry.next_gates_body`), ``obstacles`` (the
