@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from quadgym.config import ConfigError
+from quadgym.dynamics.frames import body_components
 from quadgym.fleet.pairs import pair_incidence, pair_indices
 
 JET_DECAY_B = 5.8  # Hussein, Capp & George 1994, LDA (Pope 2000, Table 5.1)
@@ -139,12 +140,9 @@ def body_disturbance(force_world, rot) -> list:
     ``(M,)`` row, like :func:`quadgym.disturbances.wind.wind_disturbance`; add it to the
     wind's d component by component.
     """
-    fx, fy, fz = force_world
-    zero = fx - fx
+    zero = force_world[0] - force_world[0]
     return [
-        rot[0] * fx + rot[3] * fy + rot[6] * fz,
-        rot[1] * fx + rot[4] * fy + rot[7] * fz,
-        rot[2] * fx + rot[5] * fy + rot[8] * fz,
+        *body_components(rot, force_world),
         zero,
         zero,
         zero,

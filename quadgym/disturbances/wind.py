@@ -18,6 +18,7 @@ import numpy as np
 
 from quadgym.config import ConfigError
 from quadgym.disturbances import dryden
+from quadgym.dynamics.frames import body_components
 
 _MAX_ALTITUDE_M = dryden.MAX_ALTITUDE_FT * dryden.FT_M
 
@@ -99,9 +100,7 @@ def wind_disturbance(air_velocity, velocity_world, rot, force_per_speed: float) 
     fx, fy, fz = (force_per_speed * (a - v) for a, v in zip(air_velocity, velocity_world))
     zero = fx - fx  # +0.0 (a float or a row of zeros)
     return [
-        rot[0] * fx + rot[3] * fy + rot[6] * fz,  # R^T f
-        rot[1] * fx + rot[4] * fy + rot[7] * fz,
-        rot[2] * fx + rot[5] * fy + rot[8] * fz,
+        *body_components(rot, (fx, fy, fz)),  # R^T f
         zero,
         zero,
         zero,

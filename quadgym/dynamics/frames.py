@@ -38,6 +38,22 @@ def velocity_world(x, rot, simplified: bool) -> list:
     ]
 
 
+def body_components(rot, v) -> list:
+    """``R^T v``: world vector ``v`` (3 components) in the body frame, 3 components; ``rot``
+    the 9 row-major entries of the body-to-world R, each a float or a row, like ``v``'s."""
+    return [
+        rot[0] * v[0] + rot[3] * v[1] + rot[6] * v[2],
+        rot[1] * v[0] + rot[4] * v[1] + rot[7] * v[2],
+        rot[2] * v[0] + rot[5] * v[1] + rot[8] * v[2],
+    ]
+
+
+def velocity_state(velocity_world, rot, simplified: bool) -> list:
+    """The inverse of :func:`velocity_world`: what the state's velocity slots hold for a
+    world velocity, ``[u v w] = R^T v``, or the world velocity itself (simplified)."""
+    return list(velocity_world) if simplified else body_components(rot, velocity_world)
+
+
 def frame_rows(x: np.ndarray, simplified: bool) -> tuple:
     """``(the 9 entries of R, the 3 of the world velocity)`` of states ``x`` ``(16, N)``:
     blocks of ``(N,)`` rows (each indexable, ``rot[8]`` is a row).

@@ -41,6 +41,7 @@ import numpy as np
 from quadgym.config import ConfigError
 from quadgym.dynamics import QuadrotorParams
 from quadgym.dynamics import state as S
+from quadgym.dynamics.frames import velocity_state
 from quadgym.tasks.core import quaternion_from_euler, quaternion_to_rotation, rotation_rows
 
 ATTITUDE_NAMES = {
@@ -201,12 +202,7 @@ class ObservationLayout:
         vel = obs[:, sl["vel"]].T
         if "ref_vel" in sl:  # vel is relative to the moving reference: add r'(t) back
             vel = vel + obs[:, sl["ref_vel"]].T
-        if not self.simplified:  # R^T v
-            vel = [
-                rot[0] * vel[0] + rot[3] * vel[1] + rot[6] * vel[2],
-                rot[1] * vel[0] + rot[4] * vel[1] + rot[7] * vel[2],
-                rot[2] * vel[0] + rot[5] * vel[1] + rot[8] * vel[2],
-            ]
+        vel = velocity_state(vel, rot, self.simplified)
         state = np.empty((obs.shape[0], S.STATE_DIM))
         state[:, S.EULER] = np.stack(euler, axis=1)
         state[:, S.BODY_RATES] = obs[:, sl["rates"]]

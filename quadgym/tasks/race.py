@@ -53,6 +53,7 @@ import numpy as np
 
 from quadgym.dynamics import QuadrotorDynamics
 from quadgym.dynamics import state as S
+from quadgym.dynamics.frames import velocity_state
 from quadgym.geometry import (
     KINDS,
     TrackBatch,
@@ -211,16 +212,9 @@ class RaceTask(Task):
         start = own["start"]
         x[S.POSITION] += start[:3] - home
         x[S.PSI] += start[3]
-        x[S.BODY_VELOCITY] += self._in_state_frame(x, own["start_velocity"])
+        rot = rotation_rows(x[S.EULER])
+        x[S.BODY_VELOCITY] += velocity_state(own["start_velocity"], rot, self.simplified)
         return start[None, :3].copy(), x
-
-    def _in_state_frame(self, x: np.ndarray, velocity: np.ndarray) -> np.ndarray:
-        """A world velocity ``(3, N)`` as the state's velocity slots hold it: body frame
-        ``R^T v`` (the simplified model keeps world velocity)."""
-        if self.simplified:
-            return velocity
-        rot = np.asarray(rotation_rows(x[S.EULER])).reshape(3, 3, -1)
-        return np.einsum("jin,jn->in", rot, velocity)
 
     def reset_envs(self, state: TaskState, idx: np.ndarray, fresh: TaskState) -> TaskState:
         """As every task's, but at levels 0-1 the track fields (the one nominal track in
