@@ -8,8 +8,10 @@ then evaluates every checkpoint on the target grids with training-time randomiza
 * tau_motor {x0.5, x1, x2} x actuation latency {0, 1, 2} steps (no wind),
 * nominal (no wind, nominal vehicle): median final error.
 
-Target: >= 95 % success in every cell of both grids and a nominal median final error <= 2 cm,
-within 600 s of training wall time. Prints, per checkpoint, the training wall time, the worst
+Target (issue "training in seconds"): >= 95 % success in every cell of both grids and a nominal
+median final error <= 2 cm within 180 s of training wall time on the nominal machine (where
+``reference_workload.py`` prints 0.9 s; the time here is scaled by the mean of the figures
+printed before and after the run). Prints, per checkpoint, the training wall time, the worst
 cell of each grid and the nominal error, then the first checkpoint meeting the target.
 
     python benchmarks/bench_train_robust.py --seed 0
@@ -28,11 +30,12 @@ import tempfile
 from pathlib import Path
 
 from bench_train_hover import stop_after
+from reference import NOMINAL_S, machine_scale, reference_s
 
 from quadgym.evaluation import EvalRequest, resolve, run_plan
 from quadgym.training import load_train_config, train
 
-TARGET_TIME_S = 600.0
+TARGET_TIME_S = 180.0  # on the nominal machine
 TARGET_SUCCESS = 0.95
 TARGET_MEDIAN_M = 0.02
 # grid -> (axes, --set overrides); the tau x latency cells are flown without wind, as the
@@ -101,7 +104,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--config", default="hover_robust_ppo")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--budget-s", type=float, default=TARGET_TIME_S)
+    ap.add_argument("--budget-s", type=float, default=600.0, help="training wall time here")
     ap.add_argument("--every", type=int, default=1_000_000, help="checkpoint period (steps)")
     ap.add_argument("--episodes", type=int, default=100, help="starts per grid cell")
     ap.add_argument("--set", nargs="+", action="extend", default=[], metavar="KEY=VALUE")
@@ -118,10 +121,13 @@ def main(argv=None) -> int:
         "train.tensorboard=false",
     ]
     cfg = load_train_config(args.config, sets)
+    ref = reference_s()
+    print(f"reference workload: {ref} s (nominal {NOMINAL_S} s)", flush=True)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         run_dir = Path(args.keep) if args.keep else Path(tmp) / "run"
         res = train(cfg, run_dir=run_dir, log=print, extra_callbacks=[stop_after(args.budget_s)])
+        after = reference_s()  # the machine's speed around the training, not the evaluation
         wall = {h["timesteps"]: h["wall_time_s"] for h in res.history}
         steps = sorted(
             int(p.stem.split("_")[2])
@@ -141,19 +147,22 @@ def main(argv=None) -> int:
                 f"{100 * r['nominal_success']:.0f}% / {100 * r['nominal_median_m']:.2f} cm",
                 flush=True,
             )
+    print(f"reference workload after the training: {after} s")
+    scale = machine_scale(ref, after) or 1.0
     hit = next((r for r in rows if meets(r)), None)
     print(f"\ntraining: {res.summary['timesteps']} steps in {res.summary['wall_time_s']:.1f} s")
+    ok = hit is not None and hit["wall_time_s"] / scale <= TARGET_TIME_S
     if hit is None:
         print("target NOT reached by any checkpoint")
     else:
-        ok = hit["wall_time_s"] <= TARGET_TIME_S
         print(
-            f"time to target: {hit['wall_time_s']:.1f} s ({hit['timesteps']} steps)"
-            f" -> {'PASS' if ok else 'too slow'} (target {TARGET_TIME_S:.0f} s)"
+            f"time to target: {hit['wall_time_s']:.1f} s ({hit['timesteps']} steps) = "
+            f"{hit['wall_time_s'] / scale:.1f} s on the nominal machine (x{scale:.2f}) -> "
+            f"{'PASS' if ok else 'too slow'} (target {TARGET_TIME_S:.0f} s nominal)"
         )
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1))
-    return 0 if hit is not None and hit["wall_time_s"] <= TARGET_TIME_S else 1
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":
