@@ -302,6 +302,68 @@ def test_observation_terms_are_the_geometry_helpers_in_the_body_frame():
     env.close()
 
 
+def turned(track, angle, shift):
+    """``track`` turned by ``angle`` about the vertical through the origin, then moved by
+    ``shift`` (north, east): every gate, pole, box and the start."""
+    c, s = float(np.cos(angle)), float(np.sin(angle))
+
+    def move(p):
+        x, y = c * p[0] - s * p[1] + shift[0], s * p[0] + c * p[1] + shift[1]
+        return (x, y, *p[2:])
+
+    def yawed(shape, **kw):
+        return dataclasses.replace(shape, yaw_rad=shape.yaw_rad + angle, **kw)
+
+    return dataclasses.replace(
+        track,
+        start=yawed(track.start, position_m=move(track.start.position_m)),
+        gates=tuple(yawed(g, center_m=move(g.center_m)) for g in track.gates),
+        poles=tuple(dataclasses.replace(p, position_m=move(p.position_m)) for p in track.poles),
+        boxes=tuple(yawed(b, center_m=move(b.center_m)) for b in track.boxes),
+    )
+
+
+def test_the_body_frame_observation_is_the_same_on_a_turned_and_moved_track(tmp_path):
+    """race.observation_frame=body: the same flight (same seed, same actions) on the
+    technical track and on a copy turned by 1 rad and moved 3 m sees the same observation;
+    the world frame's does not, and the minimum-snap agents refuse it (they decode it)."""
+    from quadgym.evaluation.baselines import make_controller_agents
+    from quadgym.geometry import load_track, save_track
+
+    path = tmp_path / "turned.yaml"
+    save_track(turned(load_track("technical"), 1.0, (3.0, -2.0)), path)
+    init = {"position_m": 0.0, "velocity_m_s": 0.0, "attitude_rad": 0.2, "yaw_rad": 0.2}
+    seen = {}
+    for frame in ("body", "world"):
+        for track in ("technical", str(path)):
+            env = QuadVectorEnv(
+                4, task="race", init=init, race={"track": track, "observation_frame": frame}
+            )
+            obs, rows = env.reset(seed=3)[0], []
+            actions = np.random.default_rng(0).uniform(-0.3, 0.3, (20, 4, 4))
+            for a in actions:
+                rows.append(obs)
+                obs = env.step(a)[0]
+            seen[frame, track] = np.stack(rows)
+    layout = env.observation_layout
+    body = QuadVectorEnv(1, task="race", race={"observation_frame": "body"}).observation_layout
+    assert body.names[:7] == ["height", "u", "v", "w", "g_x", "g_y", "g_z"]
+    assert not {"err", "vel", "attitude"} & set(body.slices)
+    np.testing.assert_allclose(seen["body", "technical"], seen["body", str(path)], atol=2e-4)
+    assert np.abs(seen["world", "technical"] - seen["world", str(path)]).max() > 0.5
+    assert {"err", "vel", "attitude"} <= set(layout.slices)
+    with pytest.raises(ValueError, match="no err/vel/attitude term"):
+        body.decode_state(np.zeros(body.dim))
+    (agent,) = make_controller_agents(["minsnap-mpc"], env.params)
+    with pytest.raises(ValueError, match=r"race\.observation_frame must be world, not 'body'"):
+        agent.check(QuadVectorEnv(1, task="race", race={"observation_frame": "body"}))
+
+
+def test_a_bad_observation_frame_is_one_line_naming_the_field():
+    with pytest.raises(ConfigError, match=r"race.observation_frame.*one of \('world', 'body'\)"):
+        QuadVectorEnv(1, task="race", race={"observation_frame": "gate"})
+
+
 def euler_rotation(phi, theta, psi):
     """Body-to-world R = Rz(psi) Ry(theta) Rx(phi) (docs/model.md), written out here."""
     cx, sx, cy, sy = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta)

@@ -68,6 +68,11 @@ class MinSnapRaceAgent(Agent):
         """The race task and the tracker's dt."""
         if getattr(env.cfg, "race", None) is None:
             raise ValueError(f"controller {self.name!r} flies the race task only (--task race)")
+        if env.cfg.race.observation_frame != "world":
+            raise ValueError(
+                f"controller {self.name!r} reads the world-frame terms (err, vel, attitude): "
+                f"race.observation_frame must be world, not {env.cfg.race.observation_frame!r}"
+            )
         dt = getattr(self.tracker, "dt", None) or getattr(
             getattr(self.tracker, "controller", None), "dt", None
         )

@@ -188,6 +188,12 @@ class ObservationLayout:
         if obs.shape[1] != self.dim:
             raise ValueError(f"observations must have {self.dim} entries, got {obs.shape[1]}")
         sl = self.slices
+        missing = [t for t in ("err", "vel", "attitude") if t not in sl]
+        if missing:
+            raise ValueError(
+                f"this observation has no {'/'.join(missing)} term (a race with "
+                "race.observation_frame=body observes no world frame): no state to decode"
+            )
         att = obs[:, sl["attitude"]].T
         if self.attitude == "euler":
             euler = [np.arctan2(att[2 * k], att[2 * k + 1]) for k in range(3)]

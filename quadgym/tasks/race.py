@@ -33,7 +33,12 @@ a random leg of the env's track, heading to its gate with the counter at it, fly
 it at up to ``race.random_start_speed_m_s`` (:func:`~quadgym.tasks.race_tracks.leg_starts`);
 evaluations fly without it (:func:`quadgym.tasks.config.for_evaluation`).
 
-Observation: the usual layout plus ``gates`` (the next ``race.next_gates`` gates' centre and
+Observation: the usual layout (``race.observation_frame: world``) or, with ``body``, the
+usual layout without its world-frame terms ``err``, ``vel`` and ``attitude`` and with
+``height`` (-z, m), ``body_vel`` (u v w, m/s) and ``gravity`` (the body-frame direction of
+world down, ``R^T e_z``) first: what is left is invariant to where the track lies and which
+way it points, so a leg the policy has learned is the same leg anywhere on any track; plus
+``gates`` (the next ``race.next_gates`` gates' centre and
 normal in the body frame, :func:`~quadgym.geometry.next_gates_body`), ``obstacles`` (the
 nearest ``race.obstacles`` poles/boxes: body-frame vector to the closest point and its
 distance) and, with ``race.range_rays`` K > 0, ``rays`` (K body-frame range readings,
@@ -53,7 +58,7 @@ import numpy as np
 
 from quadgym.dynamics import QuadrotorDynamics
 from quadgym.dynamics import state as S
-from quadgym.dynamics.frames import velocity_state
+from quadgym.dynamics.frames import body_components, velocity_state
 from quadgym.geometry import (
     KINDS,
     TrackBatch,
@@ -112,6 +117,20 @@ __all__ = [  # the names importable from here since the section, tracks and even
 ]
 
 
+WORLD_TERMS = ("err", "vel", "attitude")
+BODY_TERMS = (
+    ObsTerm("height", ("height",), 100.0),
+    ObsTerm("body_vel", ("u", "v", "w"), 100.0),
+    ObsTerm("gravity", ("g_x", "g_y", "g_z"), 1.0),
+)
+"""``race.observation_frame: body``: the terms in place of :data:`WORLD_TERMS`."""
+
+
+def _rows(values, n: int) -> np.ndarray:
+    """``(k, n)`` float64 from k rows that may be floats (constant entries of R)."""
+    return np.stack([np.broadcast_to(np.asarray(v, np.float64), (n,)) for v in values])
+
+
 def _matrices(rot) -> np.ndarray:
     """The 9 row-major entries of R (``rotation_rows``) -> ``(N, 3, 3)`` body-to-world."""
     entries = [np.broadcast_to(np.asarray(r, np.float64), np.shape(rot[8])) for r in rot]
@@ -156,9 +175,13 @@ class RaceTask(Task):
 
     @staticmethod
     def make_layout(cfg: TaskConfig, params) -> ObservationLayout:
-        """The usual terms plus ``gates``, ``obstacles`` and (K > 0) ``rays``."""
+        """The usual terms (body frame: :data:`BODY_TERMS` in place of :data:`WORLD_TERMS`)
+        plus ``gates``, ``obstacles`` and (K > 0) ``rays``."""
         rc = cfg.race
         base = ObservationLayout.from_config(cfg, params)
+        if rc.observation_frame == "body":
+            kept = tuple(t for t in base.terms if t.name not in WORLD_TERMS)
+            base = dataclasses.replace(base, terms=(*BODY_TERMS, *kept))
         gate_names = tuple(
             f"gate{j}_{e}"
             for j in range(1, rc.next_gates + 1)
@@ -284,6 +307,10 @@ class RaceTask(Task):
         gate = s.task_fields["race"][COUNTER].astype(np.int64)
         centre, normal = next_gates_body(batch, gate, pos, rot, rc.next_gates)
         own = {"gates": np.concatenate([centre, normal], axis=-1).reshape(s.num_envs, -1).T}
+        if rc.observation_frame == "body":
+            own["height"] = -x[S.POSITION][2:3]
+            own["body_vel"] = _rows(body_components(rot, vel), s.num_envs)
+            own["gravity"] = _rows(rot[6:9], s.num_envs)
         if rc.obstacles:
             vec, dist = nearest_obstacles_body(batch, pos, rot, rc.obstacles, rc.obstacle_range_m)
             rows = np.concatenate([vec, dist[..., None]], axis=-1)

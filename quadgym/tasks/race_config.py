@@ -43,6 +43,7 @@ class RaceConfig:
     obstacle_range_m: float = 10.0
     range_rays: int = 0
     range_max_m: float = 5.0
+    observation_frame: str = "world"  # or "body": no world position, velocity or heading
     exact_clearance: bool = False  # contacts are exact either way; see geometry.contacts
     max_clearance_m: float = 1.0
     perturbation: PerturbConfig = field(default_factory=PerturbConfig)
@@ -65,6 +66,13 @@ class RaceConfig:
             value = getattr(self, key)
             ok = isinstance(value, int) and not isinstance(value, bool) and low <= value <= high
             check(ok, f"race.{key}", f"an integer in [{low}, {high}]", value)
+        frames = ("world", "body")
+        check(
+            self.observation_frame in frames,
+            "race.observation_frame",
+            f"one of {frames}",
+            self.observation_frame,
+        )
         check_number("race.random_start", self.random_start, ge=0.0, le=1.0)
         check_number("race.random_start_speed_m_s", self.random_start_speed_m_s, ge=0.0)
         for key in ("vehicle_radius_m", "obstacle_range_m", "range_max_m", "max_clearance_m"):
