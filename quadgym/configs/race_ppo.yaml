@@ -8,6 +8,11 @@ env:
   action_mode: ctbr           # a0 -> thrust m g (1 + a0); a1..3 -> body rates * max_rate_rad_s
   physics_substeps: 2         # the rate loop and the gate/contact checks at 100 Hz
   race:
+    # No world-frame term (race.observation_frame, docs/racing.md "Race-v0"): height, body
+    # velocity and gravity in the body frame, beside the body-frame gates. loop4, seed 0,
+    # 20 unseen starts: 100 % completion from 4M steps (398 s at reference 2.1 s) where the
+    # world frame never completed (0 % after 18M steps: lap 2 hit the first gate's frame)
+    observation_frame: body
     random_start: 0.5         # half the training episodes start on a leg (evaluation: none)
     reward: {body_rate: 0.0, collision: 5.0}   # docs/racing.md "PPO": what was measured
 ppo:
