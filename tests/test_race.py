@@ -13,6 +13,7 @@ import quadgym  # noqa: F401 - registers the ids
 from quadgym.config import ConfigError
 from quadgym.dynamics import state as S
 from quadgym.envs import QuadVectorEnv
+from quadgym.tasks.race_events import COUNTER
 
 CLI = (sys.executable, "-m", "quadgym", "evaluate", "--episodes", "1")
 GATE0 = np.array([4.0, 0.0, -1.5])  # loop4's first gate, passed heading north
@@ -326,8 +327,7 @@ def turned(track, angle, shift):
 def test_the_body_frame_observation_is_the_same_on_a_turned_and_moved_track(tmp_path):
     """race.observation_frame=body: the same flight (same seed, same actions) on the
     technical track and on a copy turned by 1 rad and moved 3 m sees the same observation;
-    the world frame's does not, and the minimum-snap agents refuse it (they decode it)."""
-    from quadgym.evaluation.baselines import make_controller_agents
+    the world frame's does not; the world frame's decoder refuses it in one line."""
     from quadgym.geometry import load_track, save_track
 
     path = tmp_path / "turned.yaml"
@@ -354,9 +354,34 @@ def test_the_body_frame_observation_is_the_same_on_a_turned_and_moved_track(tmp_
     assert {"err", "vel", "attitude"} <= set(layout.slices)
     with pytest.raises(ValueError, match="no err/vel/attitude term"):
         body.decode_state(np.zeros(body.dim))
-    (agent,) = make_controller_agents(["minsnap-mpc"], env.params)
-    with pytest.raises(ValueError, match=r"race\.observation_frame must be world, not 'body'"):
-        agent.check(QuadVectorEnv(1, task="race", race={"observation_frame": "body"}))
+
+
+@pytest.mark.parametrize("level", [0, 3])
+def test_min_snap_agents_see_the_world_state_in_a_body_frame_observation(level):
+    """In a body-frame race the minimum-snap agent rebuilds the world state from the next
+    gate's body-frame pose and gravity: equal to the true state (to float32 rounding) along
+    its own flight, through gate passes, and it flies as in a world-frame race."""
+    from quadgym.evaluation.baselines import make_controller_agents
+
+    paths = {}
+    for frame in ("world", "body"):
+        race = {"track": "loop4", "observation_frame": frame, "level": level}
+        env = QuadVectorEnv(4, task="race", race=race)
+        (agent,) = make_controller_agents(["minsnap-lqr"], env.params)
+        obs, _ = env.reset(seed=5)
+        agent.check(env)
+        agent.reset(env)
+        path, gates = [], 0
+        for _ in range(250):
+            seen, true = agent.world_state(obs, env), env.state
+            np.testing.assert_allclose(seen[:, :12], true[:, :12], atol=2e-4)
+            np.testing.assert_allclose(seen[:, S.ROTORS], true[:, S.ROTORS], rtol=1e-5)
+            obs = env.step(agent.act(obs, env))[0]
+            path.append(env.state[:, S.POSITION])
+            gates = env.task_state.task_fields["race"][COUNTER]
+        assert gates.min() >= 2  # the check ran through gate passes
+        paths[frame] = np.stack(path)
+    np.testing.assert_allclose(paths["body"], paths["world"], atol=1e-3)
 
 
 def test_a_bad_observation_frame_is_one_line_naming_the_field():

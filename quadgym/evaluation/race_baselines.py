@@ -6,12 +6,17 @@ feasible minimum-snap trajectory through the gate centres of the episode's nomin
 the LQR / LQI, whose lag of 0.2-0.3 m clips a frame at 0.35 rad on figure8 and technical,
 0.35 rad for the MPC; Mellinger and Kumar
 2011, Richter, Bry and Roy 2013), tracked by the flatness-feedforward LQR / LQI or by the
-linear time-varying MPC. The agent reads only the observation: ``err`` is the position
-relative to the track's start (Race-v0's target), so the absolute state is the decoded
-state plus the env's start; time is counted from the rollout's reset. Each env's track is
-the nominal one its episode drew, as a racer knows it (the task field ``track_index`` into
-the pool of :class:`~quadgym.tasks.race_tracks.RaceTracks`: the named track at levels 0-2,
-the episode's random track at level 3); level-2 perturbations are not known to it.
+linear time-varying MPC. The agent reads only the observation and the course it knows: in
+the world frame (``race.observation_frame: world``) ``err`` is the position relative to the
+track's start (Race-v0's target), so the absolute state is the decoded state plus the env's
+start; in the body frame the next gate's centre and normal and the gravity direction, all
+three seen from the body, against that gate's pose on the nominal track give the attitude
+and the position (:func:`world_state_from_body`; which gate is next is the race's gate
+counter, as a race system tells a racer). Time is counted from the rollout's reset. Each
+env's track is the nominal one its episode drew, as a racer knows it (the task field
+``track_index`` into the pool of :class:`~quadgym.tasks.race_tracks.RaceTracks`: the named
+track at levels 0-2, the episode's random track at level 3); level-2 perturbations are not
+known to it.
 
 Plans take seconds, so each (track, vehicle, limits) is planned once per process and kept;
 a level-3 evaluation plans every pool track its episodes drew, and the references of the
@@ -27,7 +32,11 @@ import numpy as np
 from quadgym.controllers.minsnap import Limits, RacePlan, plan_track
 from quadgym.dynamics import QuadrotorParams
 from quadgym.dynamics import state as S
+from quadgym.dynamics.frames import velocity_state
 from quadgym.evaluation.agents import Agent
+from quadgym.geometry.batch import GT
+from quadgym.tasks.observation import ObservationLayout
+from quadgym.tasks.race_events import COUNTER
 
 _PLANS: dict[tuple, RacePlan] = {}
 
@@ -40,6 +49,44 @@ def cached_plan(track, params: QuadrotorParams, limits: Limits) -> RacePlan:
     if key not in _PLANS:
         _PLANS[key] = plan_track(track, params, limits, best_effort=True)
     return _PLANS[key]
+
+
+def _triad(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``(N, 3, 3)``: columns ``a``, ``a x b / |a x b|`` and their cross product (unit ``a``)."""
+    t2 = np.cross(a, b)
+    t2 /= np.linalg.norm(t2, axis=1, keepdims=True)
+    return np.stack([a, t2, np.cross(a, t2)], axis=-1)
+
+
+def world_state_from_body(
+    layout: ObservationLayout, obs: np.ndarray, centre_w: np.ndarray, normal_w: np.ndarray
+) -> np.ndarray:
+    """The world-frame state ``(N, 16)`` from body-frame race observations ``(N, D)``, given
+    the world centre and normal ``(N, 3)`` of each env's next gate.
+
+    Gravity ``g_b = R^T e_z`` and the gate normal ``n_b = R^T n_w`` as observed fix R (the
+    triad of two known directions; a gate's normal is never vertical), the observed centre
+    ``c_b = R^T (c_w - p)`` then gives ``p = c_w - R c_b``, and ``v = R v_b``. Exact up to the
+    float32 rounding of the observation.
+    """
+    obs = np.atleast_2d(np.asarray(obs, dtype=np.float64))
+    sl, n = layout.slices, obs.shape[0]
+    gate = obs[:, sl["gates"]].reshape(n, -1, 6)[:, 0]
+    g_b = obs[:, sl["gravity"]] / np.linalg.norm(obs[:, sl["gravity"]], axis=1, keepdims=True)
+    down = np.broadcast_to([0.0, 0.0, 1.0], (n, 3))
+    rot = _triad(down, normal_w) @ np.swapaxes(_triad(g_b, gate[:, 3:]), 1, 2)  # R = W B^T
+    state = np.empty((n, S.STATE_DIM))
+    state[:, S.POSITION] = centre_w - np.einsum("nij,nj->ni", rot, gate[:, :3])
+    state[:, S.PHI] = np.arctan2(rot[:, 2, 1], rot[:, 2, 2])
+    state[:, S.THETA] = -np.arcsin(np.clip(rot[:, 2, 0], -1.0, 1.0))
+    state[:, S.PSI] = np.arctan2(rot[:, 1, 0], rot[:, 0, 0])
+    v_b = obs[:, sl["body_vel"]]
+    rows = list(rot.reshape(n, 9).T)
+    v_w = np.einsum("nij,nj->ni", rot, v_b)
+    state[:, S.BODY_VELOCITY] = np.stack(velocity_state(v_w.T, rows, layout.simplified), axis=1)
+    state[:, S.BODY_RATES] = obs[:, sl["rates"]]
+    state[:, S.ROTORS] = (obs[:, sl["rotors"]] + layout.rotor_offset) / layout.rotor_gain
+    return state
 
 
 class MinSnapRaceAgent(Agent):
@@ -62,17 +109,13 @@ class MinSnapRaceAgent(Agent):
         self.tilt_rad, self.horizon = tilt_rad, horizon
         self.groups: list[tuple[RacePlan, np.ndarray]] = []  # (plan, its env rows)
         self.start = np.zeros((1, 3))
+        self.index = np.zeros(1, dtype=np.int64)  # each env's pool track
         self.step = 0
 
     def check(self, env) -> None:
         """The race task and the tracker's dt."""
         if getattr(env.cfg, "race", None) is None:
             raise ValueError(f"controller {self.name!r} flies the race task only (--task race)")
-        if env.cfg.race.observation_frame != "world":
-            raise ValueError(
-                f"controller {self.name!r} reads the world-frame terms (err, vel, attitude): "
-                f"race.observation_frame must be world, not {env.cfg.race.observation_frame!r}"
-            )
         dt = getattr(self.tracker, "dt", None) or getattr(
             getattr(self.tracker, "controller", None), "dt", None
         )
@@ -95,7 +138,7 @@ class MinSnapRaceAgent(Agent):
                 f"plan keeps the {limits.clearance_m} m clearance margin; flying the clearest",
                 stacklevel=2,
             )
-        self.start = world.pool_starts[index, :3]
+        self.start, self.index = world.pool_starts[index, :3], index
         self.step = 0
         reset = getattr(self.tracker, "reset", None)
         if reset is not None:
@@ -114,10 +157,23 @@ class MinSnapRaceAgent(Agent):
                 out[key][rows] = value
         return out
 
+    def world_state(self, obs: np.ndarray, env) -> np.ndarray:
+        """The world-frame state ``(N, 16)`` of the observation (module docstring)."""
+        layout = env.observation_layout
+        if env.cfg.race.observation_frame == "world":
+            state = layout.decode_state(np.asarray(obs))
+            state[:, S.POSITION] += self.start
+            return state
+        pool = env.task_core.world.pool
+        counter = env.task_state.task_fields["race"][COUNTER].astype(np.int64)
+        column = self.index * pool.num_gates + counter % pool.num_gates
+        table = pool.gate_table[:, column]
+        centre, normal = table[GT["cx"] : GT["cz"] + 1].T, table[GT["r00"] : GT["r20"] + 1].T
+        return world_state_from_body(layout, obs, centre, normal)
+
     def act(self, obs: np.ndarray, env) -> np.ndarray:
         """The tracker's rotor commands on the plan at the rollout time, as actions."""
-        state = env.observation_layout.decode_state(np.asarray(obs))
-        state[:, S.POSITION] += self.start
+        state = self.world_state(obs, env)
         ref = self.reference(np.full(state.shape[0], self.step * env.dt), env.dt)
         cmd = self.tracker.act(state, ref["position"], ref["yaw"], reference=ref)
         self.step += 1
