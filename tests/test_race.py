@@ -56,6 +56,31 @@ def test_through_the_gate_centre_is_a_pass():
     env.close()
 
 
+def test_the_progress_reward_charges_the_exit_side_of_the_next_gate_by_beyond():
+    """race.reward.beyond adds that much progress distance per metre past the next gate's
+    plane: flying back towards the plane from the exit side (gate 0 not passed) earns
+    beyond x the distance gained along the normal on top of the plain progress; in front
+    of the plane the reward is the same."""
+    rewards = {}
+    for beyond in (0.0, 2.0):
+        for along in (0.5, -0.5):
+            env = race_env(reward={"beyond": beyond})
+            env.reset(seed=0)
+            s = env.task_state
+            x = s.x.copy()
+            x[S.POSITION, 0], x[S.EULER, 0], x[S.BODY_RATES, 0] = near_gate0(along, 0, 0), 0, 0
+            x[S.BODY_VELOCITY, 0], x[S.ROTORS, 0] = (-1.0, 0.0, 0.0), env.params.omega_hover_rad_s
+            env.task_state = s._replace(x=x)
+            cmd = np.full((1, 4), env.params.omega_hover_cmd_rad_s)
+            reward = env.step(env.rotor_command_to_action(cmd))[1][0]
+            gained = along - (env.state[0, S.POSITION][0] - GATE0[0])
+            rewards[beyond, along] = reward, gained
+    (r0, gained), (r2, _) = rewards[0.0, 0.5], rewards[2.0, 0.5]
+    assert 0.015 < gained < 0.025  # 1 m/s for one 20 ms step, no pass
+    np.testing.assert_allclose(r2 - r0, 2.0 * gained, rtol=1e-6)
+    np.testing.assert_allclose(rewards[2.0, -0.5][0], rewards[0.0, -0.5][0], rtol=1e-12)
+
+
 def test_through_the_frame_edge_is_a_gate_frame_collision():
     env = race_env()
     _, info = fly(env, near_gate0(-0.3, 0.8, 0), [10.0, 0, 0])  # the side bar is 0.75..0.95 m

@@ -46,7 +46,10 @@ distance) and, with ``race.range_rays`` K > 0, ``rays`` (K body-frame range read
 
 Reward (``race.reward``), after Song et al., "Reaching the limit in autonomous racing",
 Science Robotics 2023, eq. 2: ``progress * (d_{t-1} - d_t)`` with d the distance to the
-centre of the gate that was next at the start of the step, ``+ gate`` per gate passed,
+centre of the gate that was next at the start of the step (plus ``beyond`` times the
+distance past its plane on the exit side: a vehicle that went by a gate without passing it
+then earns its way back to the approach side, where by the distance alone the gate's centre
+seen from behind is as good as from the front), ``+ gate`` per gate passed,
 ``- body_rate * |w|``, ``- collision`` once on a crash (collision, flip, out of bounds).
 """
 
@@ -288,8 +291,14 @@ class RaceTask(Task):
         before = s.task_fields["race"][COUNTER].astype(np.int64)
         column = np.arange(s.num_envs) * batch.num_gates + before % batch.num_gates
         centre = np.take(batch.gate_table[GT["cx"] : GT["cz"] + 1], column, axis=1)
-        d_prev = norm3(s.x[S.POSITION] - centre)
-        d_now = norm3(nxt.x[S.POSITION] - centre)
+        normal = np.take(batch.gate_table[GT["r00"] : GT["r20"] + 1], column, axis=1)
+
+        def distance(x):  # to the centre, plus the reward's charge for the exit side
+            rel = x[S.POSITION] - centre
+            beyond = np.maximum(np.einsum("in,in->n", rel, normal), 0.0)
+            return norm3(rel) + w.beyond * beyond
+
+        d_prev, d_now = distance(s.x), distance(nxt.x)
         passed = nxt.task_fields["race"][COUNTER] - before
         rate = norm3(nxt.x[S.BODY_RATES])
         return (

@@ -25,6 +25,7 @@ class RaceRewardConfig:
     gate: float = 5.0
     collision: float = 10.0
     body_rate: float = 0.01
+    beyond: float = 0.0  # extra progress distance per m past the next gate's plane
 
     def __post_init__(self) -> None:
         nonneg(*((f"race.reward.{k}", v) for k, v in vars(self).items()))

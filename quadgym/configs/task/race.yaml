@@ -31,3 +31,4 @@ race:
     gate: 5.0
     collision: 10.0
     body_rate: 0.01
+    beyond: 0.0              # + this x the distance past the next gate's plane (exit side)
