@@ -141,6 +141,13 @@ def test_training_randomization_is_off_in_evaluation_unless_asked(tmp_path):
     )
     r = explicit.conditions[0][0].config.randomization
     assert (r.k_f, r.mass) == (0.2, 0.0)  # asked for on the command line: kept
+    again = resolve(
+        dataclasses.replace(req, overrides=("randomization.mass=0.3",)), warn=lambda _: None
+    )
+    assert again.conditions[0][0].config.randomization.mass == 0.3
+    # the note names what it switched off (tau_motor), not the value set again (mass)
+    assert [n for n in again.notes if "switched off" in n and "tau_motor=0.3" in n]
+    assert not [n for n in again.notes if "mass=0.3" in n]
     # and it matters: the same seeded episodes end differently with randomization kept
     outs = {}
     for flag in ([], ["--keep-randomization"]):

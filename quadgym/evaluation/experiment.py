@@ -217,7 +217,8 @@ def _without_randomization(base, set_task, req, note) -> dict[str, Any]:
     rnd = to_dict(cfg.randomization)
     off = _zeroed(rnd)
     training_only = training_only_changes(cfg)
-    was = [f"{k}={v}" for k, v in rnd.items() if v != off[k]]
+    asked = set_task.get("randomization", {})  # a dict (cfg loaded); --set values stay set
+    was = [f"{k}={v}" for k, v in rnd.items() if v != off[k] and k not in asked]
     was += [f"{k}={value}" for k, (value, _) in training_only.items()]
     if req.keep_randomization or not was:
         return base
