@@ -32,7 +32,6 @@ import numpy as np
 from quadgym.controllers.minsnap import Limits, RacePlan, plan_track
 from quadgym.dynamics import QuadrotorParams
 from quadgym.dynamics import state as S
-from quadgym.dynamics.frames import velocity_state
 from quadgym.evaluation.agents import Agent
 from quadgym.geometry.batch import GT
 from quadgym.tasks.observation import ObservationLayout
@@ -80,10 +79,8 @@ def world_state_from_body(
     state[:, S.PHI] = np.arctan2(rot[:, 2, 1], rot[:, 2, 2])
     state[:, S.THETA] = -np.arcsin(np.clip(rot[:, 2, 0], -1.0, 1.0))
     state[:, S.PSI] = np.arctan2(rot[:, 1, 0], rot[:, 0, 0])
-    v_b = obs[:, sl["body_vel"]]
-    rows = list(rot.reshape(n, 9).T)
-    v_w = np.einsum("nij,nj->ni", rot, v_b)
-    state[:, S.BODY_VELOCITY] = np.stack(velocity_state(v_w.T, rows, layout.simplified), axis=1)
+    v_b = obs[:, sl["body_vel"]]  # the state's slots: u v w, or v = R v_b (simplified model)
+    state[:, S.BODY_VELOCITY] = np.einsum("nij,nj->ni", rot, v_b) if layout.simplified else v_b
     state[:, S.BODY_RATES] = obs[:, sl["rates"]]
     state[:, S.ROTORS] = (obs[:, sl["rotors"]] + layout.rotor_offset) / layout.rotor_gain
     return state

@@ -44,6 +44,10 @@ from quadgym.dynamics import state as S
 from quadgym.dynamics.frames import velocity_state
 from quadgym.tasks.core import quaternion_from_euler, quaternion_to_rotation, rotation_rows
 
+WORLD_TERMS = ("err", "vel", "attitude")
+"""The world-frame terms :meth:`ObservationLayout.decode_state` reads (every layout has them
+but a body-frame race's)."""
+
 ATTITUDE_NAMES = {
     "rotation_matrix": tuple(f"R{i}{j}" for i in range(3) for j in range(3)),
     "quaternion": ("q0", "q1", "q2", "q3"),
@@ -188,7 +192,7 @@ class ObservationLayout:
         if obs.shape[1] != self.dim:
             raise ValueError(f"observations must have {self.dim} entries, got {obs.shape[1]}")
         sl = self.slices
-        missing = [t for t in ("err", "vel", "attitude") if t not in sl]
+        missing = [t for t in WORLD_TERMS if t not in sl]
         if missing:
             raise ValueError(
                 f"this observation has no {'/'.join(missing)} term (a race with "

@@ -74,7 +74,7 @@ from quadgym.geometry.batch import GT
 from quadgym.tasks.base import Task
 from quadgym.tasks.config import TaskConfig
 from quadgym.tasks.core import fly_substeps, norm3, rotation_rows
-from quadgym.tasks.observation import ObservationLayout, ObsTerm
+from quadgym.tasks.observation import WORLD_TERMS, ObservationLayout, ObsTerm
 from quadgym.tasks.race_config import RaceConfig, RaceRewardConfig, RaceTaskConfig
 from quadgym.tasks.race_events import (
     CLEARANCE,
@@ -120,7 +120,6 @@ __all__ = [  # the names importable from here since the section, tracks and even
 ]
 
 
-WORLD_TERMS = ("err", "vel", "attitude")
 BODY_TERMS = (
     ObsTerm("height", ("height",), 100.0),
     ObsTerm("body_vel", ("u", "v", "w"), 100.0),
@@ -134,10 +133,9 @@ def _rows(values, n: int) -> np.ndarray:
     return np.stack([np.broadcast_to(np.asarray(v, np.float64), (n,)) for v in values])
 
 
-def _matrices(rot) -> np.ndarray:
-    """The 9 row-major entries of R (``rotation_rows``) -> ``(N, 3, 3)`` body-to-world."""
-    entries = [np.broadcast_to(np.asarray(r, np.float64), np.shape(rot[8])) for r in rot]
-    return np.stack(entries, axis=-1).reshape(-1, 3, 3)
+def _matrices(rot, n: int) -> np.ndarray:
+    """The 9 row-major entries of R (``rotation_rows``) -> ``(n, 3, 3)`` body-to-world."""
+    return _rows(rot, n).T.reshape(n, 3, 3)
 
 
 class RaceTask(Task):
@@ -291,12 +289,14 @@ class RaceTask(Task):
         before = s.task_fields["race"][COUNTER].astype(np.int64)
         column = np.arange(s.num_envs) * batch.num_gates + before % batch.num_gates
         centre = np.take(batch.gate_table[GT["cx"] : GT["cz"] + 1], column, axis=1)
-        normal = np.take(batch.gate_table[GT["r00"] : GT["r20"] + 1], column, axis=1)
+        if w.beyond:
+            normal = np.take(batch.gate_table[GT["r00"] : GT["r20"] + 1], column, axis=1)
 
         def distance(x):  # to the centre, plus the reward's charge for the exit side
             rel = x[S.POSITION] - centre
-            beyond = np.maximum(np.einsum("in,in->n", rel, normal), 0.0)
-            return norm3(rel) + w.beyond * beyond
+            if not w.beyond:
+                return norm3(rel)
+            return norm3(rel) + w.beyond * np.maximum(np.einsum("in,in->n", rel, normal), 0.0)
 
         d_prev, d_now = distance(s.x), distance(nxt.x)
         passed = nxt.task_fields["race"][COUNTER] - before
@@ -325,7 +325,7 @@ class RaceTask(Task):
             rows = np.concatenate([vec, dist[..., None]], axis=-1)
             own["obstacles"] = rows.reshape(s.num_envs, -1).T
         if self.rays is not None:
-            matrices = _matrices(rot)
+            matrices = _matrices(rot, s.num_envs)
             own["rays"] = range_sensor(batch, pos, matrices, self.rays, rc.range_max_m).T
         return vel, {"own": own}
 
