@@ -56,6 +56,7 @@ TINY = [
     "256",
     "--no-progress",
 ]
+NO_TB = ["--set", "train.tensorboard=false"]
 TINY_SETS = [v for k, v in itertools.pairwise(TINY) if k == "--set"]
 
 
@@ -312,20 +313,28 @@ def test_eager_adam_is_torchs_adam_bit_for_bit_through_a_state_dict_round_trip(f
 
 
 def test_a_training_run_imports_no_controllers_scipy_or_plotting(tmp_path):
-    """Start-up counts in the time to a policy: train() loads what it runs, nothing more."""
+    """Start-up counts in the time to a policy: train() loads what it runs, nothing more;
+    and it writes nothing outside its run directory (no SB3 log folder in the temp dir)."""
     code = (
         "import json, sys\n"
         "from quadgym.cli.train import main\n"
-        f"assert main({[*TINY, '--run-dir', str(tmp_path / 'run')]!r}) == 0\n"
+        f"assert main({[*TINY, *NO_TB, '--run-dir', str(tmp_path / 'run')]!r}) == 0\n"
         "heavy = ('scipy', 'matplotlib', 'quadgym.controllers', 'ray', 'onnx', 'moviepy',\n"
         "         'torch._dynamo')\n"
         "print(json.dumps([m for m in heavy if m in sys.modules]))\n"
     )
+    temp = tmp_path / "tmp"  # without TensorBoard SB3 would log to $TMPDIR/SB3-<date>
+    temp.mkdir()
     out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        check=True,
+        env=os.environ | {"TMPDIR": str(temp)},
     ).stdout
     assert json.loads(out.strip().splitlines()[-1]) == []
     assert (tmp_path / "run" / "summary.json").is_file()
+    assert list(temp.iterdir()) == []
 
 
 def test_keyboard_interrupt_saves_a_resumable_run(tmp_path):

@@ -29,6 +29,7 @@ from __future__ import annotations
 import errno
 import os
 import signal
+import sys
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -258,6 +259,8 @@ def _set_up(cfg: TrainConfig, run_dir, resume: bool, log, allow_missing_vn: bool
         data = config_record(cfg)
         run.model.quadgym_config = data  # saved inside every model.zip (SB3 keeps attributes)
         run.model.verbose = t.verbose
+        if not t.tensorboard:  # SB3's own logger would make an empty /tmp/SB3-<date> per run
+            run.model.set_logger(_stdout_logger(t.verbose))
         text, path = dump_yaml(data), run_dir / "config.yaml"
         if not (path.is_file() and path.read_text() == text):  # a no-op resume keeps it
             atomic_write_text(path, text)
@@ -265,6 +268,13 @@ def _set_up(cfg: TrainConfig, run_dir, resume: bool, log, allow_missing_vn: bool
         run.close()
         raise
     return run
+
+
+def _stdout_logger(verbose: int):
+    """SB3's logger printing to stdout at ``verbose`` >= 1, writing no files."""
+    from stable_baselines3.common.logger import HumanOutputFormat, Logger
+
+    return Logger(folder=None, output_formats=[HumanOutputFormat(sys.stdout)] if verbose else [])
 
 
 def _resume(cfg: TrainConfig, run: _Run, log, allow_missing_vn: bool) -> None:
