@@ -266,6 +266,64 @@ def test_leg_starts_fly_towards_their_gate_at_up_to_the_start_speed():
         QuadVectorEnv(2, task="race", race={"random_start_speed_m_s": -1.0})
 
 
+def test_hermite_legs_leave_and_enter_along_the_given_directions():
+    """The curve starts at p0 heading n0, ends at p1 heading n1, and is the straight line
+    (at constant speed) when both directions are the chord's."""
+    from quadgym.tasks.race_tracks import hermite_legs
+
+    rng = np.random.default_rng(0)
+    p0, p1 = rng.normal(size=(5, 3)), rng.normal(size=(5, 3))
+    n0, n1 = (v / np.linalg.norm(v, axis=1, keepdims=True) for v in rng.normal(size=(2, 5, 3)))
+    for u, p, n in ((0.0, p0, n0), (1.0, p1, n1)):
+        point, tangent = hermite_legs(p0, n0, p1, n1, np.full(5, u))
+        assert np.allclose(point, p, atol=1e-12)
+        unit = tangent / np.linalg.norm(tangent, axis=1, keepdims=True)
+        assert np.allclose(unit, n, atol=1e-12)
+    chord = (p1 - p0) / np.linalg.norm(p1 - p0, axis=1, keepdims=True)
+    u = rng.uniform(size=5)
+    point, tangent = hermite_legs(p0, chord, p1, chord, u)
+    assert np.allclose(point, p0 + u[:, None] * (p1 - p0), atol=1e-12)
+    assert np.allclose(tangent, p1 - p0, atol=1e-12)
+
+
+def test_curve_leg_starts_sit_on_the_curve_and_fly_along_it():
+    """race.random_start_path: curve: every leg start lies on the Hermite curve from gate
+    k-1 (its normal) to gate k (its normal), heading and flying along the curve's tangent."""
+    from quadgym.tasks.race_tracks import hermite_legs
+
+    n, top = 300, 4.0
+    race = {"track": "figure8", "random_start": 0.8, "random_start_speed_m_s": top}
+    race["random_start_path"] = "curve"
+    env = QuadVectorEnv(n, task="race", race=race, init={"velocity_m_s": 0.0})
+    env.reset(seed=5)
+    core, f = env.task_core, env.task_state.task_fields
+    batch, counter, start = core.tracks(f), f["race"][0].astype(int), f["start"]
+    home = core.pool_starts[np.zeros(n, int)].T
+    on_leg = np.flatnonzero(np.any(start != home, axis=0))
+    assert on_leg.size > 0.5 * n
+    g, normal = batch.num_gates, batch.gate_rotation[..., :, 0]
+    first = counter[on_leg] == 0
+    p1, n1 = batch.gate_center_m[on_leg, counter[on_leg] % g], normal[on_leg, counter[on_leg] % g]
+    p0 = batch.gate_center_m[on_leg, counter[on_leg] % g - 1]
+    n0 = normal[on_leg, counter[on_leg] % g - 1]
+    p0[first], n0[first] = home[:3, on_leg[first]].T, [np.cos(home[3, 0]), np.sin(home[3, 0]), 0]
+    grid = np.linspace(0.1, 0.9, 8001)
+    points, tangents = zip(*(hermite_legs(p0, n0, p1, n1, np.full(len(p0), u)) for u in grid))
+    gap = np.linalg.norm(np.stack(points) - start[:3, on_leg].T, axis=2)  # (U, M)
+    at = gap.argmin(axis=0)
+    assert gap.min(axis=0).max() < 2e-3  # on the curve, to the grid's spacing
+    tangent = np.stack(tangents)[at, np.arange(on_leg.size)]
+    heading = np.arctan2(tangent[:, 1], tangent[:, 0])
+    assert np.allclose(np.angle(np.exp(1j * (start[3, on_leg] - heading))), 0.0, atol=2e-3)
+    vel = f["start_velocity"][:, on_leg].T
+    speed = np.linalg.norm(vel, axis=1)
+    cos = np.einsum("ij,ij->i", vel, tangent) / (speed * np.linalg.norm(tangent, axis=1))
+    assert np.all(cos[speed > 1e-6] > 1 - 1e-5) and np.all(speed <= top + 1e-9)
+    env.close()
+    with pytest.raises(ConfigError, match=r"race\.random_start_path.*one of"):
+        QuadVectorEnv(2, task="race", race={"random_start_path": "spline"})
+
+
 def test_random_start_is_training_only(tmp_path):
     """Off in the periodic/final evaluations of a training run and in quadgym-evaluate of
     a config that has it (unless kept or set explicitly)."""

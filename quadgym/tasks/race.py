@@ -29,8 +29,10 @@ track per episode, drawn from a pool of ``race.random_pool`` tracks generated fr
 ``race.random_seed`` by ``race.generator`` (another seed: tracks never seen).
 
 Training starts (``race.random_start``, training only): that share of the episodes starts on
-a random leg of the env's track, heading to its gate with the counter at it, flying towards
-it at up to ``race.random_start_speed_m_s`` (:func:`~quadgym.tasks.race_tracks.leg_starts`);
+a random leg of the env's track (the straight line to its gate, or with
+``race.random_start_path: curve`` a curve along the gates' normals), heading along it with the
+counter at its gate, flying at up to ``race.random_start_speed_m_s``
+(:func:`~quadgym.tasks.race_tracks.leg_starts`);
 evaluations fly without it (:func:`quadgym.tasks.config.for_evaluation`).
 
 Observation: the usual layout (``race.observation_frame: world``) or, with ``body``, the
@@ -217,6 +219,7 @@ class RaceTask(Task):
                 self.laps,
                 rc.vehicle_radius_m,
                 rc.random_start_speed_m_s,
+                rc.random_start_path,
             )
         return tracks | {
             "start": start,

@@ -53,6 +53,7 @@ class RaceConfig:
     random_seed: int = 0
     random_start: float = 0.0  # training only (evaluation sets 0): the share of leg starts
     random_start_speed_m_s: float = 0.0  # training only: leg starts fly at up to this speed
+    random_start_path: str = "line"  # or "curve": leg starts on a curve along the gate normals
     reward: RaceRewardConfig = field(default_factory=RaceRewardConfig)
 
     def __post_init__(self) -> None:
@@ -74,6 +75,13 @@ class RaceConfig:
             f"one of {frames}",
             self.observation_frame,
         )
+        paths = ("line", "curve")
+        check(
+            self.random_start_path in paths,
+            "race.random_start_path",
+            f"one of {paths}",
+            self.random_start_path,
+        )
         check_number("race.random_start", self.random_start, ge=0.0, le=1.0)
         check_number("race.random_start_speed_m_s", self.random_start_speed_m_s, ge=0.0)
         for key in ("vehicle_radius_m", "obstacle_range_m", "range_max_m", "max_clearance_m"):
@@ -94,7 +102,7 @@ class RaceConfig:
 class RaceTaskConfig(TaskConfig):
     """TaskConfig with the ``race`` section."""
 
-    training_only = ("race.random_start", "race.random_start_speed_m_s")
+    training_only = ("race.random_start", "race.random_start_speed_m_s", "race.random_start_path")
 
     race: RaceConfig = field(default_factory=RaceConfig)
 

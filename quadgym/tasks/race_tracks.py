@@ -89,29 +89,40 @@ def leg_starts(
     laps: int,
     radius_m: float,
     max_speed_m_s: float = 0.0,
+    path: str = "line",
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Training starts on the legs of the envs' tracks (``race.random_start``).
 
-    Each env, with probability ``fraction``, starts at a uniform point (10-90 %) of a random
-    leg: the straight line to gate k's centre from gate k-1's (from the track start for the
-    first gate of the first lap), heading to gate k, its gate counter at that gate (any lap),
-    flying towards gate k's centre at a uniform speed in ``[0, max_speed_m_s]``
-    (``race.random_start_speed_m_s``). The rest, and every leg point whose sphere of
-    ``radius_m`` comes within ``LEG_START_CLEARANCE_M`` of a solid or the ground, start at
-    rest at their track start ``start`` ``(4, N)`` (NED m, yaw rad). Returns the starts
-    ``(4, N)``, the gate counters ``(N,)`` and the start velocities ``(3, N)`` (world NED,
-    m/s; zero off the legs).
+    Each env, with probability ``fraction``, starts at a uniform parameter (10-90 %) of a
+    random leg, the path to gate k's centre from gate k-1's (from the track start for the
+    first gate of the first lap), its gate counter at that gate (any lap), flying along the
+    path at a uniform speed in ``[0, max_speed_m_s]`` (``race.random_start_speed_m_s``),
+    heading along it. ``path`` (``race.random_start_path``): ``line``, the straight line
+    (heading and velocity towards gate k's centre); ``curve``, the cubic Hermite curve that
+    leaves gate k-1 along its normal (the start along its heading) and enters gate k along
+    its normal, both tangents as long as the chord (:func:`hermite_legs`): where a racing
+    line runs, so a start near a gate faces through it. The rest, and every leg point whose
+    sphere of ``radius_m`` comes within ``LEG_START_CLEARANCE_M`` of a solid or the ground,
+    start at rest at their track start ``start`` ``(4, N)`` (NED m, yaw rad). Returns the
+    starts ``(4, N)``, the gate counters ``(N,)`` and the start velocities ``(3, N)`` (world
+    NED, m/s; zero off the legs).
     """
     n, g = batch.num_envs, batch.num_gates
     counter = rng.integers(g * laps, size=n)
     leg = rng.random(n) < fraction
     u = rng.uniform(0.1, 0.9, size=n)
     rows = np.arange(n)
+    first = counter == 0
     centre = batch.gate_center_m[rows, counter % g]
-    prev = batch.gate_center_m[rows, (counter - 1) % g]
-    prev = np.where((counter == 0)[:, None], start[:3].T, prev)
-    point = prev + u[:, None] * (centre - prev)
-    ahead = centre - point
+    prev = np.where(first[:, None], start[:3].T, batch.gate_center_m[rows, (counter - 1) % g])
+    if path == "curve":
+        normals = batch.gate_rotation[..., :, 0]  # (N, G, 3): the pass direction
+        heading = np.stack([np.cos(start[3]), np.sin(start[3]), np.zeros(n)], axis=1)
+        leave = np.where(first[:, None], heading, normals[rows, (counter - 1) % g])
+        point, ahead = hermite_legs(prev, leave, centre, normals[rows, counter % g], u)
+    else:
+        point = prev + u[:, None] * (centre - prev)
+        ahead = centre - point
     pose = np.concatenate([point, np.arctan2(ahead[:, 1], ahead[:, 0])[:, None]], axis=1).T
     near = radius_m + LEG_START_CLEARANCE_M
     hit = contacts(batch, np.stack([point, point]), radius_m=near, exact_clearance=False)
@@ -120,6 +131,19 @@ def leg_starts(
     unit = ahead / np.maximum(np.linalg.norm(ahead, axis=1, keepdims=True), 1e-12)
     velocity = np.where(leg, (speed[:, None] * unit).T, 0.0)
     return np.where(leg, pose, start), np.where(leg, counter, 0), velocity
+
+
+def hermite_legs(p0, n0, p1, n1, u) -> tuple[np.ndarray, np.ndarray]:
+    """Points and tangents ``(N, 3)`` at parameters ``u`` ``(N,)`` of the cubic Hermite
+    curves from ``p0`` along the unit direction ``n0`` to ``p1`` along ``n1`` (``(N, 3)``),
+    each tangent scaled to the chord's length."""
+    chord = np.linalg.norm(p1 - p0, axis=1, keepdims=True)
+    t0, t1, s = chord * n0, chord * n1, u[:, None]
+    s2, s3 = s * s, s * s * s
+    point = (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * t0 + (3 * s2 - 2 * s3) * p1
+    point = point + (s3 - s2) * t1
+    tangent = (6 * s2 - 6 * s) * p0 + (3 * s2 - 4 * s + 1) * t0 + (6 * s - 6 * s2) * p1
+    return point, tangent + (3 * s2 - 2 * s) * t1
 
 
 def take(batch: TrackBatch, idx) -> TrackBatch:
