@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 import pytest
 import yaml
 from setups import RUN_FILES
@@ -181,6 +182,67 @@ def test_bad_config_fails_before_any_run_dir(args, key, tmp_path, capsys):
     root = tmp_path / "runs"
     assert main([*args, "--set", f"train.run_root={root}", "--no-progress"]) == 2
     assert key in capsys.readouterr().err
+    assert not root.exists()
+
+
+def test_init_from_starts_with_the_source_policy_and_statistics(first_run, tmp_path):
+    """train.init_from: the new run's policy begins as the source's (a learning rate of 1e-12
+    leaves it there) and its normalization continues the source's counts."""
+    import pickle
+
+    from stable_baselines3 import PPO
+
+    out = tmp_path / "warm"
+    args = [*TINY, "--set", f"train.init_from={first_run}", "--set", "ppo.learning_rate=1e-12"]
+    assert main([*args, "--run-dir", str(out), "--seed", "9"]) == 0
+    source, warm = (PPO.load(str(d / "model.zip")).policy.state_dict() for d in (first_run, out))
+    assert source.keys() == warm.keys()
+    for name in source:
+        assert np.allclose(source[name], warm[name], atol=1e-9), name
+    fresh = tmp_path / "fresh"
+    assert main([*args[:-4], "--set", "ppo.learning_rate=1e-12", "--run-dir", str(fresh)]) == 0
+    far = PPO.load(str(fresh / "model.zip")).policy.state_dict()
+    assert not all(np.allclose(source[k], far[k], atol=1e-3) for k in source)
+    counts = [
+        pickle.loads((d / "vecnormalize.pkl").read_bytes()).obs_rms.count for d in (first_run, out)
+    ]
+    assert counts[1] >= counts[0] + 256  # the source's samples, then this run's 256 steps
+    config = yaml.safe_load((out / "config.yaml").read_text())
+    assert config["train"]["init_from"] == str(first_run)
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (
+            ["--set", "ppo.policy_kwargs.net_arch=[32]"],
+            "train.init_from must be a policy of this run's network",
+        ),
+        (["--set", "env.observation.previous_action=false"], "observation shape"),
+    ],
+)
+def test_init_from_a_policy_that_does_not_fit_fails_before_any_run_dir(
+    first_run, change, message, tmp_path, capsys
+):
+    root = tmp_path / "runs"
+    args = [*TINY, *change, "--set", f"train.init_from={first_run}"]
+    assert main([*args, "--set", f"train.run_root={root}"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]
+    assert not root.exists()
+    assert (
+        main(
+            [
+                *TINY,
+                "--set",
+                f"train.init_from={tmp_path / 'nope'}",
+                "--set",
+                f"train.run_root={root}",
+            ]
+        )
+        == 2
+    )
+    assert "train.init_from: run directory" in capsys.readouterr().err
     assert not root.exists()
 
 

@@ -54,6 +54,7 @@ from quadgym.runs.rundir import (
 from quadgym.training import segment
 from quadgym.training.settings import TrainConfig
 from quadgym.training.signals import Interrupted, StopSignals
+from quadgym.training.warmstart import apply_warm_start, load_warm_start
 
 
 @dataclass
@@ -232,6 +233,9 @@ def _set_up(cfg: TrainConfig, run_dir, resume: bool, log, allow_missing_vn: bool
     train_env = make_vec_env(cfg, t.num_envs, t.seed)
     eval_env = make_env(cfg.eval_env, t.eval_episodes, vehicle=cfg.vehicle)
     try:
+        warm = None
+        if t.init_from is not None and not resume:  # a bad source fails before the run dir
+            warm = load_warm_start(t.init_from, train_env, cfg.ppo.to_sb3()["policy_kwargs"])
         run_dir, lock = _open_run_dir(cfg, run_dir, resume)
     except BaseException:
         train_env.close()
@@ -256,6 +260,9 @@ def _set_up(cfg: TrainConfig, run_dir, resume: bool, log, allow_missing_vn: bool
                 verbose=t.verbose,
                 **cfg.ppo.to_sb3(),
             )
+            if warm is not None:
+                apply_warm_start(run.model, train_env, warm)
+                log(f"policy and normalization from {warm.source} (train.init_from)")
         data = config_record(cfg)
         run.model.quadgym_config = data  # saved inside every model.zip (SB3 keeps attributes)
         run.model.verbose = t.verbose

@@ -157,6 +157,7 @@ class TrainSettings:
     progress_bar: bool = True
     tensorboard: bool = True
     verbose: int = 0
+    init_from: str | None = None  # a run dir or .zip whose policy starts this run (warmstart.py)
 
     def __post_init__(self) -> None:
         check(self.num_envs >= 1, "train.num_envs", "an integer >= 1", self.num_envs)
@@ -188,6 +189,8 @@ class TrainSettings:
                 self.update_threads,
             )
         check(bool(self.run_root), "train.run_root", "a non-empty path", self.run_root)
+        if self.init_from is not None:
+            check(bool(self.init_from), "train.init_from", "a run directory, a .zip or null", "")
 
     @property
     def resolved_eval_seed(self) -> int:
