@@ -14,6 +14,12 @@ env:
     # world frame never completed (0 % after 18M steps: lap 2 hit the first gate's frame)
     observation_frame: body
     random_start: 0.5         # half the training episodes start on a leg (evaluation: none)
+    # Leg starts on the curve into each gate along its normal, not the straight line between
+    # gate centres: loop4, seed 0, 100 % from 3M steps (266 s at reference 2.1 s) against 4M
+    # (386 s). figure8 and technical also need --set env.race.reward.beyond=2.0 (docs/racing.md
+    # "PPO": >= 95 % at 13M / 11M steps, ~10 / ~9 nominal minutes, where with straight-line
+    # starts figure8 (beyond 0) and technical (beyond 0 and 2) stayed at 0 % after 16-17M)
+    random_start_path: curve
     reward: {body_rate: 0.0, collision: 5.0}   # docs/racing.md "PPO": what was measured
 ppo:
   learning_rate: lin_5.0e-4
