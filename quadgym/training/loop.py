@@ -29,7 +29,6 @@ from __future__ import annotations
 import errno
 import os
 import signal
-import sys
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -46,15 +45,15 @@ from quadgym.runs.rundir import (
     clear_unsaved_attempt,
     find_resume_point,
     has_saved_model,
-    load_vecnormalize,
     new_run_dir,
     read_json,
     write_json,
 )
 from quadgym.training import segment
+from quadgym.training.model import load_model, new_model, set_output
 from quadgym.training.settings import TrainConfig
 from quadgym.training.signals import Interrupted, StopSignals
-from quadgym.training.warmstart import apply_warm_start, load_warm_start
+from quadgym.training.warmstart import load_warm_start
 
 
 @dataclass
@@ -106,36 +105,6 @@ def _open_run_dir(cfg: TrainConfig, run_dir, resume: bool) -> tuple[Path, RunLoc
             f"{run_dir} already holds a run (a saved model); continue it with --resume"
         )
     return run_dir, lock
-
-
-def _load_model(cfg: TrainConfig, point, train_env, run_dir: Path, allow_missing_vecnormalize):
-    """PPO.load the resume point on ``train_env`` (its VecNormalize statistics restored)."""
-    from stable_baselines3 import PPO
-
-    t = cfg.train
-    if point.vecnormalize is not None:
-        loaded = load_vecnormalize(point.vecnormalize, train_env.venv)
-        loaded.training, loaded.norm_reward = True, t.normalize_reward
-        train_env = loaded
-    elif t.normalize_obs and not allow_missing_vecnormalize:
-        raise RunDirError(
-            f"{point.expected_vecnormalize} is missing: {point.model.name} was trained on "
-            "normalized observations (train.normalize_obs: true) and would act on different "
-            "inputs with fresh statistics; restore the file, or allow new statistics with "
-            "--allow-missing-vecnormalize"
-        )
-    train_env.seed(t.seed + point.timesteps)  # fresh episodes, still reproducible
-    try:
-        return PPO.load(
-            str(point.model),
-            env=train_env,
-            device=t.device,
-            tensorboard_log=str(run_dir / "tb") if t.tensorboard else None,
-        )
-    except Exception as exc:  # a damaged or foreign zip raises anything
-        raise RunDirError(
-            f"{point.model}: cannot load the model ({type(exc).__name__}: {exc})"
-        ) from None
 
 
 @dataclass
@@ -221,7 +190,6 @@ def train(
 
 def _set_up(cfg: TrainConfig, run_dir, resume: bool, log, allow_missing_vn: bool) -> _Run:
     """Envs, lock, resume point, model; then config.yaml (nothing but run.lock before it)."""
-    from stable_baselines3 import PPO
 
     from quadgym.evaluation.rollout import make_env
 
@@ -251,23 +219,10 @@ def _set_up(cfg: TrainConfig, run_dir, resume: bool, log, allow_missing_vn: bool
         if run.point is not None:
             _resume(cfg, run, log, allow_missing_vn)
         else:
-            tb = str(run_dir / "tb") if t.tensorboard else None
-            run.model = PPO(
-                env=train_env,
-                tensorboard_log=tb,
-                seed=t.seed,
-                device=t.device,
-                verbose=t.verbose,
-                **cfg.ppo.to_sb3(),
-            )
-            if warm is not None:
-                apply_warm_start(run.model, train_env, warm)
-                log(f"policy and normalization from {warm.source} (train.init_from)")
+            run.model = new_model(cfg, train_env, run_dir, warm, log)
         data = config_record(cfg)
         run.model.quadgym_config = data  # saved inside every model.zip (SB3 keeps attributes)
-        run.model.verbose = t.verbose
-        if not t.tensorboard:  # SB3's own logger would make an empty /tmp/SB3-<date> per run
-            run.model.set_logger(_stdout_logger(t.verbose))
+        set_output(run.model, t)
         text, path = dump_yaml(data), run_dir / "config.yaml"
         if not (path.is_file() and path.read_text() == text):  # a no-op resume keeps it
             atomic_write_text(path, text)
@@ -275,13 +230,6 @@ def _set_up(cfg: TrainConfig, run_dir, resume: bool, log, allow_missing_vn: bool
         run.close()
         raise
     return run
-
-
-def _stdout_logger(verbose: int):
-    """SB3's logger printing to stdout at ``verbose`` >= 1, writing no files."""
-    from stable_baselines3.common.logger import HumanOutputFormat, Logger
-
-    return Logger(folder=None, output_formats=[HumanOutputFormat(sys.stdout)] if verbose else [])
 
 
 def _resume(cfg: TrainConfig, run: _Run, log, allow_missing_vn: bool) -> None:
@@ -295,7 +243,7 @@ def _resume(cfg: TrainConfig, run: _Run, log, allow_missing_vn: bool) -> None:
     if "wall_time_s" not in run.prev:
         run.prev = segment.recovered_summary(run_dir, run.prev_rows)
     check_config_matches_model(config_record(cfg), run.point.model, str(run_dir / "config.yaml"))
-    run.model = _load_model(cfg, run.point, run.train_env, run_dir, allow_missing_vn)
+    run.model = load_model(cfg, run.point, run.train_env, run_dir, allow_missing_vn)
     run.best = segment.best_so_far(run_dir, run.prev, cfg, run.eval_env, log)
     log(f"resuming {run_dir} from {run.point.model.name} at {run.start} steps")
     if cfg.stage_at(run.start) != 0:  # built on stage 0, before any reset
