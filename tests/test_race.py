@@ -331,9 +331,10 @@ def test_random_start_is_training_only(tmp_path):
     from quadgym.training import load_train_config
 
     cfg = load_train_config("race_ppo", {"env": {"race": {"random_start": 0.5}}})
-    assert cfg.env.race.random_start == 0.5
+    assert cfg.env.race.random_start == 0.5 and cfg.env.race.random_start_path == "curve"
     assert cfg.eval_env == dataclasses.replace(
-        cfg.env, race=dataclasses.replace(cfg.env.race, random_start=0.0)
+        cfg.env,
+        race=dataclasses.replace(cfg.env.race, random_start=0.0, random_start_path="line"),
     )
     path = tmp_path / "legs.yaml"
     path.write_text("task: race\nrace: {random_start: 0.5}\n")
