@@ -209,6 +209,14 @@ def test_init_from_starts_with_the_source_policy_and_statistics(first_run, tmp_p
     assert counts[1] >= counts[0] + 256  # the source's samples, then this run's 256 steps
     config = yaml.safe_load((out / "config.yaml").read_text())
     assert config["train"]["init_from"] == str(first_run)
+    # A run killed before its first save resumes from scratch: from the source again.
+    for saved in ("model.zip", "vecnormalize.pkl", "checkpoints", "best", "summary.json"):
+        path = out / saved
+        shutil.rmtree(path) if path.is_dir() else path.unlink()
+    assert main(["--resume", str(out), "--total-timesteps", "256", "--no-progress"]) == 0
+    again = PPO.load(str(out / "model.zip")).policy.state_dict()
+    for name in source:
+        assert np.allclose(source[name], again[name], atol=1e-9), name
 
 
 @pytest.mark.parametrize(

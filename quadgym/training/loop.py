@@ -190,7 +190,6 @@ def train(
 
 def _set_up(cfg: TrainConfig, run_dir, resume: bool, log, allow_missing_vn: bool) -> _Run:
     """Envs, lock, resume point, model; then config.yaml (nothing but run.lock before it)."""
-
     from quadgym.evaluation.rollout import make_env
 
     t = cfg.train
@@ -201,9 +200,8 @@ def _set_up(cfg: TrainConfig, run_dir, resume: bool, log, allow_missing_vn: bool
     train_env = make_vec_env(cfg, t.num_envs, t.seed)
     eval_env = make_env(cfg.eval_env, t.eval_episodes, vehicle=cfg.vehicle)
     try:
-        warm = None
-        if t.init_from is not None and not resume:  # a bad source fails before the run dir
-            warm = load_warm_start(t.init_from, train_env, cfg.ppo.to_sb3()["policy_kwargs"])
+        # a bad source fails before the run dir (a resume loads it only if it starts anew)
+        warm = None if resume else _warm_start(cfg, train_env)
         run_dir, lock = _open_run_dir(cfg, run_dir, resume)
     except BaseException:
         train_env.close()
@@ -218,7 +216,8 @@ def _set_up(cfg: TrainConfig, run_dir, resume: bool, log, allow_missing_vn: bool
             log(f"{run_dir}: no saved model yet; starting from scratch (removed {removed})")
         if run.point is not None:
             _resume(cfg, run, log, allow_missing_vn)
-        else:
+        else:  # a new run, or a resume with nothing saved yet: both start from init_from
+            warm = warm or _warm_start(cfg, train_env)
             run.model = new_model(cfg, train_env, run_dir, warm, log)
         data = config_record(cfg)
         run.model.quadgym_config = data  # saved inside every model.zip (SB3 keeps attributes)
@@ -230,6 +229,14 @@ def _set_up(cfg: TrainConfig, run_dir, resume: bool, log, allow_missing_vn: bool
         run.close()
         raise
     return run
+
+
+def _warm_start(cfg: TrainConfig, train_env):
+    """``train.init_from``'s weights and statistics for ``train_env`` (None without it)."""
+    source = cfg.train.init_from
+    if source is None:
+        return None
+    return load_warm_start(source, train_env, cfg.ppo.to_sb3()["policy_kwargs"])
 
 
 def _resume(cfg: TrainConfig, run: _Run, log, allow_missing_vn: bool) -> None:

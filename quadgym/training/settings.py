@@ -190,7 +190,12 @@ class TrainSettings:
             )
         check(bool(self.run_root), "train.run_root", "a non-empty path", self.run_root)
         if self.init_from is not None:
-            check(bool(self.init_from), "train.init_from", "a run directory, a .zip or null", "")
+            check(
+                bool(self.init_from),
+                "train.init_from",
+                "a run directory, a .zip or null",
+                self.init_from,
+            )
 
     @property
     def resolved_eval_seed(self) -> int:
