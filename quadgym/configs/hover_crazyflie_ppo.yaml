@@ -3,9 +3,11 @@
 # Seconds (Eschmann et al. 2023) trained with: motor time constant and gain, one control step
 # of random actuation delay, and the recent rotor commands in the observation.
 # benchmarks/bench_train_crazyflie.py measures the wall time to >= 95 % success with a median
-# final error <= 2 cm over seeds 0-4. Sections as in hover_ppo.yaml. Measured figures below:
-# seed 0, bench_train_hover.py --config hover_crazyflie_ppo --eval-every 50000/100000, machine
-# loaded (reference workload 2.2-2.7 s; docs/results.md "Crazyflie hover").
+# final error <= 2 cm over seeds 0-4. Sections as in hover_ppo.yaml. The PPO values and the
+# integral's radius are the best of the search configs/sweeps/crazyflie_fast.yaml (40 trials,
+# seed 0); over seeds 0-4 all five reach the target in 38.7-52.8 s, median 47.0 s (22.5 s
+# nominal; reference workload 1.88 s), where the previous values reached it on 2 of 5 within
+# 75 s (docs/results.md "Crazyflie hover").
 env:
   task: hover
   vehicle: crazyflie2
@@ -29,14 +31,14 @@ env:
     body_rate_rad_s: 0.5
   observation:
     history_steps: 4            # what identifies the motor lag and the delay
-    # The integral of the position error, integrated within 0.2 m of the target (the LQI's
+    # The integral of the position error, integrated within 0.3 m of the target (the LQI's
     # conditional integration): the +-5 % mass and motor gain leave a steady offset that a
-    # memoryless policy cancels only with an error it keeps. At 75 s, seeds 0-4:
-    # 96-100 % / 1.7-3.2 cm, 2 seeds at the target in 56-60 s, where without it
-    # 82-100 % / 2.9-7.9 cm (docs/results.md). Within 0.5 m: 97-99 % / 2.2-3.5 cm; within
-    # 0.1 m: 1-67 % / 7-26 cm.
+    # memoryless policy cancels only with an error it keeps. With the previous PPO values, at
+    # 75 s, seeds 0-4: 96-100 % / 1.7-3.2 cm within 0.2 m, where without it 82-100 % /
+    # 2.9-7.9 cm; within 0.5 m 97-99 % / 2.2-3.5 cm, within 0.1 m 1-67 % / 7-26 cm. The
+    # search's 8 fastest trials all integrate within 0.3 m.
     error_integral: true
-    error_integral_radius_m: 0.2
+    error_integral_radius_m: 0.3
   # 2 m instead of the task's 5 m: the step reward alive - position * |e| turns negative beyond
   # 2 m, so with 5 m a policy that drifts earns less than one that crashes at once and early
   # PPO learned to crash (seed 0: 0 % / 2.1 m median at 600k steps, 39 % / 12 cm at 1.0M;
@@ -48,28 +50,30 @@ env:
     motor_gain: 0.05
     mass: 0.05
     action_latency_steps: 1     # 0 or 1 control steps (10 ms) of delay
+# The search's fastest trials share lr 1e-3, 512-sample minibatches, 3-4 epochs, gamma 0.98
+# (a 0.5 s horizon at 100 Hz), GAE 0.93-0.95 and ReLU (the tanh of the 64-wide layers was
+# ~10 % of a training's time: docs/results.md "Training speed").
 ppo:
-  learning_rate: lin_5.0e-4
+  learning_rate: lin_1.0e-3
   n_steps: 64                   # x 128 envs = 8192 transitions per update
-  batch_size: 1024              # 2x the gradient steps per rollout, as hover_ppo.yaml: at 75 s
-                                # (seeds 0-4, 5 substeps) 6-97 % / 4.9-16 cm, with 2048
-                                # 0-41 % / 12-31 cm
-  n_epochs: 5
-  gamma: 0.99
-  gae_lambda: 0.98
+  batch_size: 512               # 16 minibatches per epoch
+  n_epochs: 4
+  gamma: 0.98
+  gae_lambda: 0.94
   clip_range: 0.2
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
   policy_kwargs:
     net_arch: [64, 64]
-    activation_fn: tanh
-    # std 0.37 of the +/-1 rotor range, i.e. +/-280 rad/s around the 1516 rad/s hover command
+    activation_fn: relu
+    # std 0.43 of the +/-1 rotor range, i.e. +/-320 rad/s around the 1516 rad/s hover command
     # (a = +/-1 is 0.25 .. 2.25 x hover thrust per rotor): zero-mean noise of that size flips
-    # the Crazyflie in ~0.5 s (mean episode 50 steps; 84 with std 0.135, 199 without noise),
-    # ~4x what it does to the iron drone. Still the best tried: -1.6 learned no faster
-    # (11 % / 18 cm at 600k steps), -2.0 and -2.5 slower (0 % / 2 m at 400-600k).
-    log_std_init: -1.0
+    # the Crazyflie within ~0.5 s (mean episode 50 steps at std 0.37, 84 at 0.135, 199
+    # without noise), ~4x what it does to the iron drone; still, less noise learned slower:
+    # -1.6 11 % / 18 cm at 600k steps, -2.0 and -2.5 0 % / 2 m at 400-600k (with tanh), and
+    # the search's fastest trials drew -0.8 .. -0.94.
+    log_std_init: -0.85
     optimizer_kwargs: {fused: true}  # torch's fused Adam: the same update, fewer calls
 train:
   num_envs: 128
