@@ -4,10 +4,10 @@
 # of random actuation delay, and the recent rotor commands in the observation.
 # benchmarks/bench_train_crazyflie.py measures the wall time to >= 95 % success with a median
 # final error <= 2 cm over seeds 0-4. Sections as in hover_ppo.yaml. The PPO values and the
-# integral's radius are the best of the search configs/sweeps/crazyflie_fast.yaml (40 trials,
-# seed 0); over seeds 0-4 all five reach the target in 38.7-52.8 s, median 47.0 s (22.5 s
-# nominal; reference workload 1.88 s), where the previous values reached it on 2 of 5 within
-# 75 s (docs/results.md "Crazyflie hover").
+# integral's radius are the best of the two rounds of configs/sweeps/crazyflie_fast.yaml (40
+# and 30 trials, seed 0); over seeds 0-4 all five reach the target in 36.2-48.5 s, median
+# 43.6 s (20.5 s nominal; reference workload 1.91 s), where the values before the search
+# reached it on 2 of 5 within 75 s (docs/results.md "Crazyflie hover").
 env:
   task: hover
   vehicle: crazyflie2
@@ -31,14 +31,14 @@ env:
     body_rate_rad_s: 0.5
   observation:
     history_steps: 4            # what identifies the motor lag and the delay
-    # The integral of the position error, integrated within 0.3 m of the target (the LQI's
+    # The integral of the position error, integrated within 0.4 m of the target (the LQI's
     # conditional integration): the +-5 % mass and motor gain leave a steady offset that a
     # memoryless policy cancels only with an error it keeps. With the previous PPO values, at
     # 75 s, seeds 0-4: 96-100 % / 1.7-3.2 cm within 0.2 m, where without it 82-100 % /
     # 2.9-7.9 cm; within 0.5 m 97-99 % / 2.2-3.5 cm, within 0.1 m 1-67 % / 7-26 cm. The
-    # search's 8 fastest trials all integrate within 0.3 m.
+    # search's fastest trials integrate within 0.3 m (round 1) and 0.4 m (round 2).
     error_integral: true
-    error_integral_radius_m: 0.3
+    error_integral_radius_m: 0.4
   # 2 m instead of the task's 5 m: the step reward alive - position * |e| turns negative beyond
   # 2 m, so with 5 m a policy that drifts earns less than one that crashes at once and early
   # PPO learned to crash (seed 0: 0 % / 2.1 m median at 600k steps, 39 % / 12 cm at 1.0M;
@@ -50,16 +50,17 @@ env:
     motor_gain: 0.05
     mass: 0.05
     action_latency_steps: 1     # 0 or 1 control steps (10 ms) of delay
-# The search's fastest trials share lr 1e-3, 512-sample minibatches, 3-4 epochs, gamma 0.98
-# (a 0.5 s horizon at 100 Hz), GAE 0.93-0.95 and ReLU (the tanh of the 64-wide layers was
-# ~10 % of a training's time: docs/results.md "Training speed").
+# The search's fastest trials share lr 1e-3 (round 1) to 1.5e-3 (round 2), 512-sample
+# minibatches, 2-4 epochs, gamma 0.98 (a 0.5 s horizon at 100 Hz), GAE 0.92-0.95 and ReLU
+# (the tanh of the 64-wide layers was ~10 % of a training's time: docs/results.md
+# "Training speed").
 ppo:
-  learning_rate: lin_1.0e-3
+  learning_rate: lin_1.5e-3
   n_steps: 64                   # x 128 envs = 8192 transitions per update
   batch_size: 512               # 16 minibatches per epoch
-  n_epochs: 4
+  n_epochs: 3
   gamma: 0.98
-  gae_lambda: 0.94
+  gae_lambda: 0.93
   clip_range: 0.2
   ent_coef: 0.0
   vf_coef: 0.5
@@ -67,13 +68,13 @@ ppo:
   policy_kwargs:
     net_arch: [64, 64]
     activation_fn: relu
-    # std 0.43 of the +/-1 rotor range, i.e. +/-320 rad/s around the 1516 rad/s hover command
+    # std 0.45 of the +/-1 rotor range, i.e. +/-340 rad/s around the 1516 rad/s hover command
     # (a = +/-1 is 0.25 .. 2.25 x hover thrust per rotor): zero-mean noise of that size flips
     # the Crazyflie within ~0.5 s (mean episode 50 steps at std 0.37, 84 at 0.135, 199
     # without noise), ~4x what it does to the iron drone; still, less noise learned slower:
     # -1.6 11 % / 18 cm at 600k steps, -2.0 and -2.5 0 % / 2 m at 400-600k (with tanh), and
-    # the search's fastest trials drew -0.8 .. -0.94.
-    log_std_init: -0.85
+    # the search's fastest trials drew -0.78 .. -0.94.
+    log_std_init: -0.8
     optimizer_kwargs: {fused: true}  # torch's fused Adam: the same update, fewer calls
 train:
   num_envs: 128
