@@ -139,6 +139,23 @@ def test_ppo_agent_rejects_other_observation_layout(run_dir):
     assert resolve_run(run_dir / "best" / "best_model.zip").best
 
 
+def test_ppo_agent_rejects_another_error_integral_radius():
+    """Same layout, another quantity in int_*: the check names the key and its value."""
+    trained = QuadVectorEnv(1, observation={"error_integral": True, "error_integral_radius_m": 0.5})
+    plain = QuadVectorEnv(1, observation={"error_integral": True})
+    assert trained.observation_names == plain.observation_names
+
+    class Stub:
+        observation_space = trained.single_observation_space
+        action_space = trained.single_action_space
+
+    agent = PPOAgent(Stub(), None, trained.cfg, "x")
+    agent.check(trained)  # its own settings pass
+    named = r"observation\.error_integral_radius_m=0\.5, the env has 0\.0"
+    with pytest.raises(ValueError, match=named):
+        agent.check(plain)
+
+
 def test_controller_agents_oracle_reads_true_state_others_the_observation():
     env = QuadVectorEnv(4)
     obs, _ = env.reset(seed=0)

@@ -27,6 +27,9 @@ from quadgym.runs.provenance import check_config_matches_model
 from quadgym.runs.rundir import RunDirError
 from quadgym.tasks.config import TaskConfig, resolve_vehicle_section
 
+# observation keys that change what the err_integral entries mean, not the layout
+INTEGRAL_KEYS = ("error_integral_limit_m_s", "error_integral_radius_m")
+
 
 class Agent:
     """Base class: ``name`` plus ``act(obs, env)``; ``check(env)`` validates compatibility,
@@ -40,6 +43,20 @@ class Agent:
 
     def reset(self, env) -> None:
         """Clear internal state before a rollout on ``env`` (default: stateless)."""
+
+    def _check_integral(self, seen) -> None:
+        """The error integral's clip and radius shape what the ``int_*`` entries mean without
+        changing the layout: a policy flown with other values sees another quantity."""
+        trained = self.task_config.observation
+        if not trained.error_integral:
+            return
+        for key in INTEGRAL_KEYS:
+            want, got = getattr(trained, key), getattr(seen, key)
+            if want != got:
+                raise ValueError(
+                    f"policy {self.name!r} was trained with observation.{key}={want}, the env "
+                    f"has {got}: evaluate with --set observation.{key}={want}"
+                )
 
     def act(self, obs: np.ndarray, env) -> np.ndarray:
         """Actions ``(N, 4)`` in ``[-1, 1]`` for observations ``obs`` ``(N, D)`` of ``env``."""
@@ -217,6 +234,7 @@ class PPOAgent(Agent):
                     f"policy {self.name!r} was trained on a different observation "
                     f"layout (first differences (index, trained, env): {diff[:3]})"
                 )
+            self._check_integral(env.cfg.observation)
             if self.task_config.action_mode != env.cfg.action_mode:
                 raise ValueError(
                     f"policy {self.name!r} was trained with action_mode="
