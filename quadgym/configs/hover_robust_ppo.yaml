@@ -16,6 +16,13 @@ env:
     # and PID do. Not measured against a run without it (stopped at 1M steps for CPU time,
     # both at 0 % then); the argument is the LQR/LQI mass x1.3 result (0.8-1.9 m vs < 1 cm).
     error_integral: true
+    # Integrated only within 0.5 m of the target (the LQI's conditional integration): from a
+    # start up to 1.7 m away the integral no longer winds up on the way in. Measured (seed 1,
+    # 50 starts per cell, the learning rate decaying over 12M steps): nominal 0.5-0.7 cm from
+    # 7M steps and every cell >= 98 %, where integrating everywhere left 2.4-3.5 cm and
+    # 92-96 % cells; within 0.2 m: 0.2-0.5 cm but mass x0.7 in wind 92-94 % and flying only
+    # from 8M. With it seeds 0-2 meet every target from 6M steps (docs/robustness.md).
+    error_integral_radius_m: 0.5
     # The rotor term and action of the 3 steps before the current ones: a memoryless policy
     # cannot tell a slow motor or a delayed command from a fast one; with this history it can.
     # Measured, 50 starts, tau_m x2 at latency 0 / 1 / 2 steps: 84 / 60 / 4 % with it against
@@ -77,11 +84,12 @@ ppo:
     net_arch: [64, 64]
     activation_fn: tanh
     log_std_init: -1.0
+    optimizer_kwargs: {fused: true}  # torch's fused Adam: the same update, fewer calls
 train:
   # 256 envs x 32 steps instead of 128 x 64: 1.25x the steps per second (half the policy and
   # env calls per step) and, seeds 1 and 2, flying at 8M steps instead of 12M.
   num_envs: 256
-  total_timesteps: 30007296   # ~10 min on one core; the targets are met from 14M (bench)
+  total_timesteps: 30007296   # ~16 min on one core; the targets are met from 6M (bench)
   seed: 0
   normalize_obs: true
   normalize_reward: true
