@@ -44,20 +44,6 @@ class Agent:
     def reset(self, env) -> None:
         """Clear internal state before a rollout on ``env`` (default: stateless)."""
 
-    def _check_integral(self, seen) -> None:
-        """The error integral's clip and radius shape what the ``int_*`` entries mean without
-        changing the layout: a policy flown with other values sees another quantity."""
-        trained = self.task_config.observation
-        if not trained.error_integral:
-            return
-        for key in INTEGRAL_KEYS:
-            want, got = getattr(trained, key), getattr(seen, key)
-            if want != got:
-                raise ValueError(
-                    f"policy {self.name!r} was trained with observation.{key}={want}, the env "
-                    f"has {got}: evaluate with --set observation.{key}={want}"
-                )
-
     def act(self, obs: np.ndarray, env) -> np.ndarray:
         """Actions ``(N, 4)`` in ``[-1, 1]`` for observations ``obs`` ``(N, D)`` of ``env``."""
         raise NotImplementedError
@@ -241,6 +227,20 @@ class PPOAgent(Agent):
                     f"{self.task_config.action_mode!r}, the env uses {env.cfg.action_mode!r}"
                 )
         self._checked.add(id(env))
+
+    def _check_integral(self, seen) -> None:
+        """The error integral's clip and radius shape what the ``int_*`` entries mean without
+        changing the layout: a policy flown with other values sees another quantity."""
+        trained = self.task_config.observation
+        if not trained.error_integral:
+            return
+        for key in INTEGRAL_KEYS:
+            want, got = getattr(trained, key), getattr(seen, key)
+            if want != got:
+                raise ValueError(
+                    f"policy {self.name!r} was trained with observation.{key}={want}, the env "
+                    f"has {got}: evaluate with --set observation.{key}={want}"
+                )
 
     def act(self, obs: np.ndarray, env) -> np.ndarray:
         """Deterministic ``model.predict`` on normalized observations."""
