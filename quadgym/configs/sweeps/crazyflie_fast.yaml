@@ -3,10 +3,11 @@
 # one trial at a time (one core; the other stays free), with the 100 Hz vehicle's own axes:
 # gamma 0.98 is a 0.5 s horizon there; the rotor noise that flips a Crazyflie is ~4x smaller
 # than the iron drone's (the config's log_std_init comment); the error integral's radius is
-# the observation's Crazyflie term. A trial's length is the config's 3.0M steps, so the learning rate decays over the
-# packaged config's horizon (a shorter total decays it faster, which learned slower:
-# docs/results.md). The objective is the training time to the first evaluation with
-# >= 95 % success and a median final error <= 2 cm (time_to_target_s); a trial stops there.
+# the observation's Crazyflie term. A trial's length is the config's 3.0M steps, so the
+# learning rate decays over the packaged config's horizon (a shorter total decays it faster,
+# which learned slower: docs/results.md). The objective is the training time to the first
+# evaluation with >= 95 % success and a median final error <= 2 cm (time_to_target_s); a
+# trial stops there.
 #   quadgym-sweep crazyflie_fast
 name: crazyflie_fast
 base: hover_crazyflie_ppo
@@ -32,7 +33,7 @@ search:
     ppo.gae_lambda: {uniform: [0.9, 0.96]}
     ppo.policy_kwargs.log_std_init: {uniform: [-1.0, -0.7]}
     env.observation.error_integral_radius_m: {choice: [0.3, 0.4]}
-  # the packaged values first (round 1's choice), so the search starts from a trial that learns
+  # round 1's middle first (the packaged values when round 2 ran): a start that learns
   start_points:
     - ppo.learning_rate: lin_1.0e-3
       ppo.n_epochs: 4
