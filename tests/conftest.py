@@ -1,6 +1,6 @@
 """Fixtures shared by test files: ``browser``, headless Chromium for the report tests,
-``hover_run``, the tiny trained run the export tests export, and the SIGINT disposition every
-test starts from."""
+``hover_run``, the tiny trained run the export tests export, the SIGINT disposition every
+test starts from, and a log folder for SB3 inside each test's ``tmp_path``."""
 
 from __future__ import annotations
 
@@ -41,3 +41,15 @@ def default_sigint():
     signal.signal(signal.SIGINT, signal.default_int_handler)
     yield
     signal.signal(signal.SIGINT, signal.default_int_handler)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def sb3_log_folder(tmp_path_factory):
+    """``SB3_LOGDIR`` inside pytest's temp folder for the whole session (module fixtures
+    train too): a test that calls SB3's ``learn()`` itself (not through quadgym's training,
+    which gives PPO a logger without files) would otherwise leave an empty
+    ``$TMPDIR/SB3-<date>`` folder behind on every run. The test that checks training writes
+    nothing to the temp dir removes it from its child's environment."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("SB3_LOGDIR", str(tmp_path_factory.mktemp("sb3-log")))
+        yield

@@ -400,7 +400,7 @@ def test_a_training_run_imports_no_controllers_scipy_or_plotting(tmp_path):
         capture_output=True,
         text=True,
         check=True,
-        env=os.environ | {"TMPDIR": str(temp)},
+        env={k: v for k, v in os.environ.items() if k != "SB3_LOGDIR"} | {"TMPDIR": str(temp)},
     ).stdout
     assert json.loads(out.strip().splitlines()[-1]) == []
     assert (tmp_path / "run" / "summary.json").is_file()
