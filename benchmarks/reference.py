@@ -7,7 +7,7 @@ compares with a target T as ``time <= T * R / 0.9``.
 
 The scale is the issues' rule, and only an estimate across CPU kinds: from machines printing
 1.9-3.2 s to one printing 0.93-1.08 s the reference ran 2.0-2.8x faster but the trainings
-1.3-2x (docs/results.md "Re-measured on a machine at the nominal speed"), so a time scaled
+1.2-1.8x (docs/results.md "Re-measured on a machine at the nominal speed"), so a time scaled
 from a slow machine can be optimistic; a time measured where it prints ~0.9 s is not scaled.
 """
 
