@@ -1,6 +1,6 @@
 """Fixtures shared by test files: ``browser``, headless Chromium for the report tests,
 ``hover_run``, the tiny trained run the export tests export, the SIGINT disposition every
-test starts from, and a log folder for SB3 inside each test's ``tmp_path``."""
+test starts from, and one SB3 log folder inside pytest's temp folder for the session."""
 
 from __future__ import annotations
 
