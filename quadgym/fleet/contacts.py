@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from quadgym.fleet.pairs import pair_indices
+from quadgym.fleet.pairs import pair_differences, pair_indices
 
 
 class Contacts(NamedTuple):
@@ -46,13 +46,15 @@ def vehicle_radius_m(arm_length_m: float, rotor_radius_m: float) -> float:
     return arm_length_m + rotor_radius_m
 
 
-def _pair_components(start, end, k: int):
-    """Per unordered pair ``p = (i, j)``, ``i < j`` (row-major): ``d0`` and ``delta`` as three
-    ``(N, P)`` components each, ``d0 = x_j - x_i`` at the start, ``delta`` its change."""
+def _pair_differences(path, k: int):
+    """Per unordered pair ``p = (i, j)``, ``i < j`` (row-major): ``d0`` and ``delta``, each
+    three ``(S, N, P)`` components, ``d0 = x_j - x_i`` at a substep's start and ``delta`` its
+    change over the substep. ``path`` is ``(S + 1, N, K, 3)``; the pair differences are
+    taken once per sample, so a sample shared by two substeps is differenced once."""
     ii, jj = pair_indices(k)
-    d0 = [start[:, jj, c] - start[:, ii, c] for c in range(3)]
-    delta = [end[:, jj, c] - end[:, ii, c] - d for c, d in enumerate(d0)]
-    return ii, jj, d0, delta
+    d = pair_differences(np.moveaxis(path, -1, 0))  # (3, S + 1, N, P)
+    d0 = d[:, :-1]
+    return ii, jj, d0, d[:, 1:] - d0
 
 
 def _dot(u, v):
@@ -84,17 +86,15 @@ def _radii(radius_m, shape) -> np.ndarray:
     return radius
 
 
-def _first_contact(hit, a, b, c, contact_m):
-    """``(pair index, time fraction)`` ``(N,)`` of the earliest touching pair of each env."""
-    n = hit.shape[0]
-    first, time = np.zeros(n, dtype=np.int64), np.full(n, np.nan)
-    rows = np.flatnonzero(hit.any(axis=1))  # contacts are rare: solve only where there are
-    if rows.size:
-        sub = np.broadcast_to(contact_m, hit.shape)[rows]
-        t = np.where(hit[rows], _contact_time(a[rows], b[rows], c[rows], sub), np.inf)
-        first[rows] = np.argmin(t, axis=1)  # the lowest pair index among equal times
-        time[rows] = t[np.arange(rows.size), first[rows]]
-    return first, time
+def _no_contacts(n: int, k: int) -> Contacts:
+    """Contacts of envs with fewer than two drones: no pair, infinite separation."""
+    return Contacts(
+        np.zeros(n, dtype=bool),
+        np.full((n, 2), -1, dtype=np.int64),
+        np.full(n, np.nan),
+        np.zeros((n, k, k), dtype=bool),
+        np.full(n, np.inf),
+    )
 
 
 def swept_contacts(start_world_m, end_world_m, radius_m) -> Contacts:
@@ -111,23 +111,7 @@ def swept_contacts(start_world_m, end_world_m, radius_m) -> Contacts:
         raise ValueError(
             f"start and end must both have shape (N, K, 3), got {start.shape} and {end.shape}"
         )
-    n, k = start.shape[:2]
-    radius = _radii(radius_m, (n, k))
-    if k < 2:  # no pair
-        no_hit, no_pair = np.zeros(n, dtype=bool), np.full((n, 2), -1, dtype=np.int64)
-        colliding = np.zeros((n, k, k), dtype=bool)
-        return Contacts(no_hit, no_pair, np.full(n, np.nan), colliding, np.full(n, np.inf))
-    ii, jj, d0, delta = _pair_components(start, end, k)
-    contact_m = radius[:, ii] + radius[:, jj]
-    a, b, c, dist2 = _closest_approach(d0, delta)
-    hit = dist2 < contact_m * contact_m
-    first, time_fraction = _first_contact(hit, a, b, c, contact_m)
-    collided = ~np.isnan(time_fraction)
-    pair = np.where(collided[:, None], np.stack([ii[first], jj[first]], axis=1), -1)
-    colliding = np.zeros((n, k, k), dtype=bool)
-    colliding[:, ii, jj] = hit
-    min_sep = np.sqrt(dist2.min(axis=1))
-    return Contacts(collided, pair.astype(np.int64), time_fraction, colliding, min_sep)
+    return swept_contacts_path(np.stack([start, end]), radius_m)
 
 
 def pairwise_distance_m(position_world_m) -> np.ndarray:
@@ -151,19 +135,30 @@ def swept_contacts_path(path_world_m, radius_m) -> Contacts:
         minimum over all substeps.
     """
     path = np.asarray(path_world_m, dtype=np.float64)
-    if path.ndim != 4 or path.shape[0] < 2:
+    if path.ndim != 4 or path.shape[0] < 2 or path.shape[-1] != 3:
         raise ValueError(f"path_world_m must have shape (S + 1, N, K, 3), S >= 1, got {path.shape}")
     steps, (n, k) = path.shape[0] - 1, path.shape[1:3]
-    radius = np.broadcast_to(np.asarray(radius_m, dtype=np.float64), (n, k))
-    flat = swept_contacts(
-        path[:-1].reshape(steps * n, k, 3),
-        path[1:].reshape(steps * n, k, 3),
-        np.broadcast_to(radius, (steps, n, k)).reshape(steps * n, k),
-    )
-    hit = flat.collided.reshape(steps, n)
-    first = np.argmax(hit, axis=0)  # the earliest substep with a contact (0 if none)
-    row = first * n + np.arange(n)
-    collided = hit.any(axis=0)
-    time = np.where(collided, (first + flat.time_fraction[row]) / steps, np.nan)
-    min_sep = flat.min_separation_m.reshape(steps, n).min(axis=0)
-    return Contacts(collided, flat.pair[row], time, flat.colliding[row], min_sep)
+    radius = _radii(radius_m, (n, k))
+    if k < 2:  # no pair
+        return _no_contacts(n, k)
+    ii, jj, d0, delta = _pair_differences(path, k)
+    contact_m = radius[:, ii] + radius[:, jj]  # (N, P)
+    a, b, c, dist2 = _closest_approach(d0, delta)  # (S, N, P) each
+    hit = dist2 < contact_m * contact_m
+    min_sep = np.sqrt(dist2.min(axis=(0, 2)))
+    hit_step = hit.any(axis=2)  # (S, N)
+    collided = hit_step.any(axis=0)
+    pair = np.full((n, 2), -1, dtype=np.int64)
+    time = np.full(n, np.nan)
+    colliding = np.zeros((n, k, k), dtype=bool)
+    rows = np.flatnonzero(collided)  # contacts are rare: solve only where there are
+    if rows.size:
+        s = np.argmax(hit_step[:, rows], axis=0)  # the earliest substep with a contact
+        h = hit[s, rows]  # (R, P)
+        sub = (a[s, rows], b[s, rows], c[s, rows], contact_m[rows])
+        t = np.where(h, _contact_time(*sub), np.inf)
+        first = np.argmin(t, axis=1)  # the lowest pair index among equal times
+        time[rows] = (s + t[np.arange(rows.size), first]) / steps
+        pair[rows] = np.stack([ii[first], jj[first]], axis=1)
+        colliding[rows[:, None], ii, jj] = h
+    return Contacts(collided, pair, time, colliding, min_sep)

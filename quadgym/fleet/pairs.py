@@ -28,3 +28,35 @@ def pair_incidence(k: int) -> tuple[np.ndarray, np.ndarray]:
     first.flags.writeable = False
     second.flags.writeable = False
     return first, second
+
+
+
+@lru_cache(maxsize=32)
+def _difference_matrix(k: int) -> np.ndarray:
+    """``(K, P)``: +1 at each pair's second drone, -1 at its first."""
+    first, second = pair_incidence(k)
+    diff = (second - first).T.copy()
+    diff.flags.writeable = False
+    return diff
+
+
+def pair_differences(values: np.ndarray) -> np.ndarray:
+    """``(..., P)``: ``values[..., j] - values[..., i]`` for every pair ``(i, j)``, ``i < j``
+    (row-major), of ``values`` ``(..., K)``.
+
+    Computed as one matrix product with a +1/-1 incidence matrix: each column has two
+    nonzero entries of magnitude 1, so every product and sum is exact but the subtraction,
+    and the result equals the gathered difference bit for bit, several times faster than
+    gathering along the last axis. A non-finite value would spread to every pair of its row
+    through ``0 * inf``, so such rows are gathered instead: a NaN stays in its own pairs
+    (a finite sum of all values rules them out in one reduction).
+    """
+    values = np.asarray(values, dtype=np.float64)
+    d = values @ _difference_matrix(values.shape[-1])
+    if np.isfinite(values.sum()):  # one cheap reduction; the per-row test only when needed
+        return d
+    bad = ~np.isfinite(values).all(axis=-1)
+    ii, jj = pair_indices(values.shape[-1])
+    rows = values[bad]
+    d[bad] = rows[:, jj] - rows[:, ii]
+    return d

@@ -38,7 +38,7 @@ from quadgym.dynamics import state as S
 from quadgym.dynamics.model import rotor_wrench
 from quadgym.fleet.contacts import pairwise_distance_m, swept_contacts_path
 from quadgym.fleet.formations import FleetConfig
-from quadgym.fleet.neighbours import nearest_neighbours
+from quadgym.fleet.neighbours import nearest_distance_m, nearest_neighbours
 from quadgym.tasks.base import Task
 from quadgym.tasks.config import TaskConfig
 from quadgym.tasks.core import fly_substeps, rotation_rows
@@ -223,9 +223,7 @@ class FleetTask(Task):
         f = self.fleet
         if self.num_drones > 1 and f.proximity_penalty > 0:
             pos = group_rows(nxt.x[S.POSITION], self.num_drones).transpose(1, 2, 0)
-            dist = pairwise_distance_m(pos)
-            dist[:, np.arange(self.num_drones), np.arange(self.num_drones)] = np.inf
-            nearest = dist.min(axis=2).reshape(-1)
+            nearest = nearest_distance_m(pos).reshape(-1)
             contact = 2.0 * f.collision_radius_m
             near = np.clip((f.safety_distance_m - nearest) / (f.safety_distance_m - contact), 0, 1)
             r = r - f.proximity_penalty * near
