@@ -30,7 +30,6 @@ def pair_incidence(k: int) -> tuple[np.ndarray, np.ndarray]:
     return first, second
 
 
-
 @lru_cache(maxsize=32)
 def _difference_matrix(k: int) -> np.ndarray:
     """``(K, P)``: +1 at each pair's second drone, -1 at its first."""
