@@ -127,19 +127,27 @@ def print_table(title: str, rows) -> None:
     print()
 
 
-def _baseline_rows(directory: str, quick: bool) -> list:
-    """:func:`measure` of the checkout in ``directory`` (a subprocess with it on the path)."""
+def measure_in_checkout(directory: str, module: str, function: str, *args):
+    """``module.function(*args)`` (a benchmark of this folder, returning JSON-able data) run
+    in a subprocess that imports quadgym from the checkout in ``directory``: the baseline of
+    an old-versus-new timing in the same run (e.g. ``git worktree add /tmp/old <commit>``)."""
+    directory = os.path.abspath(directory)
     code = (
-        f"import json, sys; sys.path.insert(0, {directory!r}); sys.path.insert(0, {str(HERE)!r})\n"
-        f"import bench_envs, quadgym\n"
+        f"import json, sys; sys.path.insert(0, {directory!r}); sys.path.insert(0, {HERE!r})\n"
+        f"import {module}, quadgym\n"
         f"assert quadgym.__file__.startswith({directory!r}), quadgym.__file__\n"
-        f"print(json.dumps(bench_envs.measure({quick!r})))"
+        f"print(json.dumps({module}.{function}(*{args!r})))"
     )
     env = {**os.environ, "PYTHONPATH": directory}
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
     )
-    return [tuple(r) for r in json.loads(out.stdout.strip().splitlines()[-1])]
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _baseline_rows(directory: str, quick: bool) -> list:
+    """:func:`measure` of the checkout in ``directory``."""
+    return [tuple(r) for r in measure_in_checkout(directory, "bench_envs", "measure", quick)]
 
 
 def _best_of(a: list, b: list) -> list:

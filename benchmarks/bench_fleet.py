@@ -4,12 +4,14 @@
    (4096 rows) on ``swap`` with collisions (swept over every substep) and downwash on, hover
    actions, autoreset on; next to it, in the same run, the single-drone ``hover`` env at
    N = 4096. Best and median of several timed batches (the machine is shared).
+   ``--baseline DIR`` also times the quadgym checkout in DIR (``git worktree add /tmp/old
+   <commit>``) in subprocesses, A B B A with this one, and prints new/old.
 2. Comparison (``compare --policy RUN_DIR``): a trained policy (``python -m quadgym train
    --config configs/swap_ppo.yaml``) and the baselines ``pid-orca`` / ``pid-line`` on the same
    ``--episodes`` unseen-seed swap episodes (seed 12345: training and its evaluations use
    seeds 0 and 1000), K from the run's config.
 
-Run:  python benchmarks/bench_fleet.py throughput [--steps 50]
+Run:  python benchmarks/bench_fleet.py throughput [--steps 50] [--baseline DIR]
       python benchmarks/bench_fleet.py compare --policy runs/swap... [--episodes 200]
 
 Both print the reference workload's time (/work/shared/bench/reference_workload.py) when it
@@ -42,16 +44,42 @@ def steps_per_second(env, steps: int, repeats: int) -> tuple[float, float]:
     return max(rates), statistics.median(rates)
 
 
-def throughput(args) -> None:
+def measure_throughput(steps: int, repeats: int) -> dict[str, list[float]]:
+    """Label -> [best, median] drone-steps/s of the fleet and the hover env, one after the
+    other in this process."""
     from quadgym.envs import QuadVectorEnv
 
     fleet = QuadVectorEnv(
         num_envs=512 * 8, task="swap", fleet={"num_drones": 8}, downwash={"enabled": True}
     )
     hover = QuadVectorEnv(num_envs=4096, task="hover")
-    for name, env in (("swap 512 x 8 (downwash, contacts)", fleet), ("hover 4096", hover)):
-        best, median = steps_per_second(env, args.steps, args.repeats)
-        print(f"{name}: {best / 1e6:.3f} M drone-steps/s best, {median / 1e6:.3f} M median")
+    return {
+        name: list(steps_per_second(env, steps, repeats))
+        for name, env in ((FLEET, fleet), ("hover 4096", hover))
+    }
+
+
+def throughput(args) -> None:
+    rounds = [measure_throughput(args.steps, args.repeats)]
+    old = []
+    if args.baseline:  # A B B A: a drifting load hits both checkouts alike
+        from bench_envs import measure_in_checkout
+
+        call = ("bench_fleet", "measure_throughput", args.steps, args.repeats)
+        old = [measure_in_checkout(args.baseline, *call) for _ in range(2)]
+        rounds.append(measure_throughput(args.steps, args.repeats))
+    for title, runs in (("this checkout", rounds), (f"baseline {args.baseline}", old)):
+        if not runs:
+            continue
+        print(title)
+        for name in runs[0]:
+            best = max(r[name][0] for r in runs)
+            median = statistics.median(r[name][1] for r in runs)
+            print(f"  {name}: {best / 1e6:.3f} M drone-steps/s best, {median / 1e6:.3f} M median")
+    if old:
+        for name in rounds[0]:
+            ratio = max(r[name][0] for r in rounds) / max(r[name][0] for r in old)
+            print(f"{name}: new/baseline {ratio:.2f}x (best against best)")
     print(f"reference workload: {reference_figure()}")
 
 
@@ -81,12 +109,16 @@ def compare(args) -> None:
     print(f"reference workload: {reference_figure()}")
 
 
+FLEET = "swap 512 x 8 (downwash, contacts)"
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="what", required=True)
     t = sub.add_parser("throughput")
     t.add_argument("--steps", type=int, default=50)
     t.add_argument("--repeats", type=int, default=3)
+    t.add_argument("--baseline", metavar="DIR", help="also time the quadgym checkout in DIR")
     c = sub.add_parser("compare")
     c.add_argument("--policy", required=True)
     c.add_argument("--best", action="store_true", help="the run's best/ model")

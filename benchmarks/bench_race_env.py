@@ -23,8 +23,6 @@ Target (issue 18): race (sensor off) >= 0.6x hover at N = 4096.
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -68,19 +66,11 @@ def measure(n: int, track: str, rays: int, seconds: float, repeats: int) -> dict
 
 
 def baseline(directory: str, args) -> dict[str, float]:
-    """:func:`measure` of the checkout in ``directory`` (a subprocess with it on the path)."""
+    """:func:`measure` of the checkout in ``directory``."""
+    from bench_envs import measure_in_checkout
+
     call = (args.n, args.track, args.rays, args.seconds, args.repeats)
-    code = (
-        f"import json, sys; sys.path.insert(0, {directory!r}); sys.path.insert(0, {str(HERE)!r})\n"
-        "import bench_race_env, quadgym\n"
-        f"assert quadgym.__file__.startswith({directory!r}), quadgym.__file__\n"
-        f"print(json.dumps(bench_race_env.measure(*{call!r})))"
-    )
-    env = {**os.environ, "PYTHONPATH": directory}
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
-    )
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    return measure_in_checkout(directory, "bench_race_env", "measure", *call)
 
 
 def reference_seconds() -> str:
