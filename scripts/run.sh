@@ -5,8 +5,9 @@
 #   bash scripts/run.sh bench                            # every script in benchmarks/
 # Set-up: a virtual environment in .venv with the CPU build of PyTorch (pinned to the release
 # whose CPU wheel ships with this machine image, so no multi-GB CUDA download) and quadgym
-# installed editable with the extras the test suite needs (test, sweep, export, video, fleet). Re-runs
-# skip the install while pyproject.toml is unchanged.
+# installed editable with the extras the test suite needs (test, sweep, export, video, fleet), at
+# the releases of constraints.txt. Re-runs skip the install while pyproject.toml and
+# constraints.txt are unchanged.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 VENV="${QUADGYM_VENV:-.venv}"
@@ -14,14 +15,14 @@ TORCH_SPEC="${QUADGYM_TORCH:-torch==2.13.0}"
 PY="${PYTHON:-python3}"
 
 stamp="$VENV/.quadgym-installed"
-want="$(sha256sum pyproject.toml | cut -d' ' -f1) $TORCH_SPEC"
+want="$(cat pyproject.toml constraints.txt | sha256sum | cut -d' ' -f1) $TORCH_SPEC"
 if [ ! -x "$VENV/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
     echo "== setting up $VENV (python: $($PY --version 2>&1))"
     "$PY" -m venv "$VENV"
     "$VENV/bin/python" -m pip install --quiet --upgrade pip
     # Torch first and pinned: a bare 'torch' requirement would resolve to a CUDA build.
     "$VENV/bin/python" -m pip install --quiet "$TORCH_SPEC"
-    "$VENV/bin/python" -m pip install --quiet -e ".[test,sweep,export,video,fleet]"
+    "$VENV/bin/python" -m pip install --quiet -c constraints.txt -e ".[test,sweep,export,video,fleet]"
     echo "$want" > "$stamp"
 fi
 export MPLBACKEND=Agg
