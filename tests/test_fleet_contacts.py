@@ -9,6 +9,8 @@ from quadgym.fleet.contacts import (
     swept_contacts_path,
     vehicle_radius_m,
 )
+from quadgym.fleet.neighbours import nearest_distance_m
+from quadgym.fleet.pairs import pair_differences, pair_indices
 
 R = 0.2
 
@@ -115,3 +117,24 @@ def test_a_path_of_substeps_equals_its_substeps_one_by_one():
             np.testing.assert_array_equal(whole.colliding[n], parts[s].colliding[n])
         else:
             assert whole.pair[n].tolist() == [-1, -1] and np.isnan(whole.time_fraction[n])
+
+
+def test_pair_differences_equal_the_gathered_differences_and_keep_a_nan_in_its_pairs():
+    rng = np.random.default_rng(11)
+    values = rng.normal(0, 1e3, (3, 50, 6))
+    values[1, 7, 2] = np.nan
+    values[2, 9, 0] = np.inf
+    ii, jj = pair_indices(6)
+    expected = values[..., jj] - values[..., ii]
+    got = pair_differences(values)
+    np.testing.assert_array_equal(got, expected)  # NaN where expected has NaN, nowhere else
+    assert np.isnan(got[1, 7]).sum() == 5 and np.isfinite(got[1, 6]).all()
+
+
+def test_nearest_distance_is_the_smallest_pairwise_distance_of_each_drone():
+    rng = np.random.default_rng(12)
+    pos = rng.uniform(-3, 3, (20, 5, 3))
+    dist = pairwise_distance_m(pos)
+    dist[:, np.arange(5), np.arange(5)] = np.inf
+    np.testing.assert_allclose(nearest_distance_m(pos), dist.min(axis=2), rtol=1e-15)
+    assert np.isinf(nearest_distance_m(pos[:, :1])).all()

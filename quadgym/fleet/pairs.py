@@ -51,7 +51,8 @@ def pair_differences(values: np.ndarray) -> np.ndarray:
     (a finite sum of all values rules them out in one reduction).
     """
     values = np.asarray(values, dtype=np.float64)
-    d = values @ _difference_matrix(values.shape[-1])
+    with np.errstate(invalid="ignore"):  # 0 * inf in a non-finite row, regathered below
+        d = values @ _difference_matrix(values.shape[-1])
     if np.isfinite(values.sum()):  # one cheap reduction; the per-row test only when needed
         return d
     bad = ~np.isfinite(values).all(axis=-1)
