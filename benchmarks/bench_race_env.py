@@ -5,12 +5,11 @@
 
 Times the native ``QuadVectorEnv`` at N envs with random actions (NEXT_STEP autoreset, so
 episodes end and reset inside the timed loop) for: the hover env at its defaults (1 physics
-substep); hover at 2 substeps (the physics of race.yaml alone: the most a race at 2 substeps
-can reach); Race-v0 at configs/task/race.yaml (2 substeps: every gate pass and contact
-checked on each, range sensor off); Race-v0 at 1 substep (the hover env's physics); Race-v0
-with K range rays. Rows are interleaved (hover, race, ..., hover, race, ...) so they see the
-same load; each figure is the best of ``--repeats`` (the machine is shared), and "x hover"
-divides by the hover row of the same run.
+substep); hover at 2 substeps; Race-v0 at configs/task/race.yaml (1 substep, as hover:
+every gate pass and contact checked on it, range sensor off); Race-v0 at 2 substeps (the
+physics of race_ppo.yaml's rate loop); Race-v0 with K range rays. Rows are interleaved
+(hover, race, ..., hover, race, ...) so they see the same load; each figure is the best of
+``--repeats`` (the machine is shared), and "x hover" divides by the hover row of the same run.
 
 ``--baseline DIR`` also times the quadgym checkout in DIR (e.g. ``git worktree add /tmp/old
 <commit>``) in a subprocess, A B B A with this one, and prints its rows and new/old.
@@ -30,6 +29,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 REFERENCE = Path("/work/shared/bench/reference_workload.py")
 HOVER = "hover (defaults: 1 substep)"
+RACE = "race (race.yaml: 1 substep, sensor off)"
 TARGET = 0.6
 
 
@@ -39,9 +39,9 @@ def rows(track: str, rays: int) -> dict[str, tuple[str, dict]]:
     return {
         HOVER: ("hover", {}),
         "hover (2 substeps)": ("hover", {"physics_substeps": 2}),
-        "race (race.yaml: 2 substeps, sensor off)": ("race", race),
-        "race (1 substep, sensor off)": ("race", race | {"physics_substeps": 1}),
-        f"race (2 substeps, {rays} rays)": ("race", {"race": {"track": track, "range_rays": rays}}),
+        RACE: ("race", race),
+        "race (2 substeps, sensor off)": ("race", race | {"physics_substeps": 2}),
+        f"race (1 substep, {rays} rays)": ("race", {"race": {"track": track, "range_rays": rays}}),
     }
 
 
@@ -113,7 +113,7 @@ def main() -> None:
         if old:
             line += f" {old[label]:12,.0f} {old[label] / old[HOVER]:8.2f} {rate / old[label]:8.2f}"
         print(line)
-    ratio = new["race (race.yaml: 2 substeps, sensor off)"] / new[HOVER]
+    ratio = new[RACE] / new[HOVER]
     verdict = "met" if ratio >= TARGET else "not met"
     print(f"target race (race.yaml, sensor off) >= {TARGET}x hover: {ratio:.2f}x, {verdict}")
 

@@ -3,7 +3,12 @@
 task: race
 vehicle: iron_drone
 control_hz: 50.0
-physics_substeps: 2          # gates and contacts are checked on every substep
+# 1 substep (the hover env's physics): the rotor action mode needs no rate loop between
+# control steps, the gate and contact checks sweep each substep's chord exactly (within
+# a h^2 / 8 = 1.5 mm of the flown arc at 3 g), and the min-snap + LQR laps of all three
+# tracks equal those at 2 substeps to 1e-11 (docs/racing.md "Throughput"). race_ppo.yaml's
+# ctbr mode sets 2 for its rate loop.
+physics_substeps: 1
 integrator: rk4
 episode_s: 30.0
 target_position_m: [0.0, 0.0, -2.0]   # the init spread is drawn around it, then moved to the start
