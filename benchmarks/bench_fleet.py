@@ -28,6 +28,8 @@ import time
 import numpy as np
 from reference import reference_figure  # benchmarks/reference.py (run as a script)
 
+FLEET = "swap 512 x 8 (downwash, contacts)"
+
 
 def steps_per_second(env, steps: int, repeats: int) -> tuple[float, float]:
     """Best and median rows x steps per second of ``steps`` hover steps, ``repeats`` times."""
@@ -107,9 +109,6 @@ def compare(args) -> None:
         pairs = r.get("collision_pairs", [])
         print(f"{r['agent']}: collisions in {len(pairs)} episodes {pairs[:8]}")
     print(f"reference workload: {reference_figure()}")
-
-
-FLEET = "swap 512 x 8 (downwash, contacts)"
 
 
 def main() -> None:

@@ -26,7 +26,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-HERE = Path(__file__).resolve().parent
 REFERENCE = Path("/work/shared/bench/reference_workload.py")
 HOVER = "hover (defaults: 1 substep)"
 RACE = "race (race.yaml: 1 substep, sensor off)"
