@@ -127,6 +127,24 @@ class TrackBatch:
         return np.linalg.norm(self.box_half_m, axis=-1)
 
     @cached_property
+    def pole_columns(self) -> np.ndarray:
+        """``(4, P, N)``: the poles' north, east, radius and height, env last (what the
+        nearest-obstacle observation reads per component)."""
+        xy = self.pole_xy_m
+        return np.stack([xy[..., 0].T, xy[..., 1].T, self.pole_radius_m.T, self.pole_height_m.T])
+
+    @cached_property
+    def box_columns(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Centre ``(3, B, N)``, half extents ``(3, B, N)`` and box-to-world R ``(3, 3, B,
+        N)`` (``[i, j]`` = R[i, j]) of the boxes, env last."""
+        center, half, rot = self.box_center_m, self.box_half_m, self.box_rotation
+        return (
+            np.ascontiguousarray(center.transpose(2, 1, 0)),
+            np.ascontiguousarray(half.transpose(2, 1, 0)),
+            np.ascontiguousarray(rot.transpose(2, 3, 1, 0)),
+        )
+
+    @cached_property
     def gate_table(self) -> np.ndarray:
         """``(GATE_ROWS, N G)``: per gate (column ``env * G + gate``, env-major) what a gate
         test needs, named by :data:`GATE_TABLE`, so one ``take`` of a column per env

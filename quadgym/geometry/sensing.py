@@ -144,59 +144,90 @@ def range_sensor(
     return np.minimum(t, max_range_m)
 
 
-def _entries(rotation_body) -> list[list[np.ndarray]]:
-    """``R[j][i]`` ``(N, 1)`` from ``(N, 3, 3)`` or the 9 row-major entries ``(N,)`` each."""
+def rotation_entries(rotation_body) -> list[np.ndarray]:
+    """R's 9 row-major entries ``(N,)`` each (``R[j, i]`` at ``3 j + i``), from ``(N, 3, 3)``
+    or already the 9 entries."""
     if isinstance(rotation_body, (tuple, list)):
-        return [
-            [np.asarray(rotation_body[3 * j + i])[..., None] for i in range(3)] for j in range(3)
-        ]
-    return [[rotation_body[:, j, i, None] for i in range(3)] for j in range(3)]
+        return [np.asarray(r) for r in rotation_body]
+    return [rotation_body[:, j, i] for j in range(3) for i in range(3)]
 
 
-def _body_components(rotation_body, v) -> np.ndarray:
-    """``R^T v`` ``(N, K, 3)`` of world vectors given as 3 components ``(N, K)``."""
-    r = _entries(rotation_body)  # R[j][i]
-    return np.stack([r[0][i] * v[0] + r[1][i] * v[1] + r[2][i] * v[2] for i in range(3)], -1)
+def to_body(rot, v) -> np.ndarray:
+    """``R^T v`` ``(3, K, N)`` of world vectors given as 3 components ``(K, N)``; ``rot``:
+    :func:`rotation_entries`."""
+    return np.stack([rot[i] * v[0] + rot[3 + i] * v[1] + rot[6 + i] * v[2] for i in range(3)])
+
+
+def _env_first(v: np.ndarray) -> np.ndarray:
+    """``(3, K, N)`` -> ``(N, K, 3)``."""
+    return v.transpose(2, 1, 0)
+
+
+def next_gates_world(track: TrackBatch, next_gate, position, count: int = 2):
+    """World vector from ``position`` ``(3, N)`` to the centre of each of the next ``count``
+    gates, and their normals: ``(3, count, N)`` each. Gate ``j`` ahead is
+    ``(next_gate + j) % G``, so the last gates of a lap see the first gates of the next."""
+    n, g = track.num_envs, track.num_gates
+    ahead = np.asarray(next_gate, dtype=np.int64).reshape(1, n) + np.arange(count)[:, None]
+    column = ahead % g + np.arange(n) * g  # (count, N) into the env-major gate table
+    table = track.gate_table
+    centre = np.take(table[GT["cx"] : GT["cz"] + 1], column, axis=1) - position[:, None]
+    return centre, np.take(table[GT["r00"] : GT["r20"] + 1], column, axis=1)  # normal: x axis
 
 
 def next_gates_body(
     track: TrackBatch, next_gate, position_m, rotation_body, count: int = 2
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Centre ``(N, count, 3)`` and normal ``(N, count, 3)`` of the next gates, body frame.
-
-    Gate ``j`` ahead is ``(next_gate + j) % G``, so the last gates of a lap see the first
-    gates of the next one.
-    """
-    n, g = track.num_envs, track.num_gates
-    idx = (np.asarray(next_gate, dtype=np.int64).reshape(n, 1) + np.arange(count)) % g
-    column = np.arange(n)[:, None] * g + idx
-    p = np.asarray(position_m, dtype=np.float64)
-    c = np.take(track.gate_table[GT["cx"] : GT["cz"] + 1], column, axis=1)  # (3, N, count)
-    center = [c[j] - p[:, j, None] for j in range(3)]
-    normal = np.take(track.gate_table[GT["r00"] : GT["r20"] + 1], column, axis=1)  # x axis
-    return _body_components(rotation_body, center), _body_components(rotation_body, normal)
+    """Centre ``(N, count, 3)`` and normal ``(N, count, 3)`` of the next gates, body frame
+    (:func:`next_gates_world` turned by ``R^T``)."""
+    p = np.asarray(position_m, dtype=np.float64).T
+    centre, normal = next_gates_world(track, next_gate, p, count)
+    rot = rotation_entries(rotation_body)
+    return _env_first(to_body(rot, centre)), _env_first(to_body(rot, normal))
 
 
 def _closest_points(track: TrackBatch, p) -> list[np.ndarray]:
-    """Closest surface points of every pole and box to ``p`` ``(N, 3)``: 3 components
-    ``(N, P + B)``, the poles first."""
-    xy, rad, hgt = track.pole_xy_m, track.pole_radius_m, track.pole_height_m
-    rx, ry = p[:, 0, None] - xy[..., 0], p[:, 1, None] - xy[..., 1]
+    """Closest surface points of every pole and box to ``p`` ``(3, N)``: 3 components
+    ``(P + B, N)``, the poles first."""
+    px, py, rad, hgt = track.pole_columns
+    rx, ry = p[0] - px, p[1] - py
     rho = np.sqrt(rx * rx + ry * ry)
     scale = np.minimum(1.0, rad / np.maximum(rho, _TINY))
-    z = np.minimum(np.maximum(p[:, 2, None], -hgt), 0.0)  # np.clip, without its overhead
-    pole = [xy[..., 0] + rx * scale, xy[..., 1] + ry * scale, z]
-    rot, half, c = track.box_rotation, track.box_half_m, track.box_center_m
-    d = [p[:, j, None] - c[..., j] for j in range(3)]
-    local = [
-        rot[..., 0, i] * d[0] + rot[..., 1, i] * d[1] + rot[..., 2, i] * d[2] for i in range(3)
-    ]
-    q = [np.minimum(np.maximum(local[i], -half[..., i]), half[..., i]) for i in range(3)]
-    box = [
-        c[..., i] + (rot[..., i, 0] * q[0] + rot[..., i, 1] * q[1] + rot[..., i, 2] * q[2])
-        for i in range(3)
-    ]
-    return [np.concatenate([pole[i], box[i]], axis=1) for i in range(3)]
+    z = np.minimum(np.maximum(p[2], -hgt), 0.0)  # np.clip, without its overhead
+    pole = [px + rx * scale, py + ry * scale, z]
+    if track.box_center_m.shape[1] == 0:
+        return pole
+    c, half, rot = track.box_columns
+    d = [p[j] - c[j] for j in range(3)]
+    local = [rot[0, i] * d[0] + rot[1, i] * d[1] + rot[2, i] * d[2] for i in range(3)]
+    q = [np.minimum(np.maximum(local[i], -half[i]), half[i]) for i in range(3)]
+    box = [c[i] + (rot[i, 0] * q[0] + rot[i, 1] * q[1] + rot[i, 2] * q[2]) for i in range(3)]
+    return [np.concatenate([pole[i], box[i]]) for i in range(3)]
+
+
+def nearest_obstacles_world(
+    track: TrackBatch, position, count: int = 2, max_range_m: float = 10.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """World vectors ``(3, count, N)`` from ``position`` ``(3, N)`` to the closest points of
+    the nearest poles/boxes, and their distances ``(count, N)``
+    (:func:`nearest_obstacles_body` says which and how they are padded)."""
+    n = position.shape[1]
+    vec = [a - position[i] for i, a in enumerate(_closest_points(track, position))]
+    dist = np.sqrt(vec[0] * vec[0] + vec[1] * vec[1] + vec[2] * vec[2])
+    m = dist.shape[0]
+    picks = min(count, m)
+    flat = np.empty((picks, n), dtype=np.int64)  # row-major index into (P + B, N)
+    left, columns = dist.copy(), np.arange(n)
+    for j in range(picks):  # a stable partial sort: the nearest left, ``picks`` times
+        flat[j] = left.argmin(axis=0) * n + columns
+        if j + 1 < picks:
+            left.ravel()[flat[j]] = np.inf
+    dist, vec = np.take(dist, flat), [np.take(c, flat) for c in vec]
+    if picks < count:  # slots beyond the track's obstacles
+        dist = np.concatenate([dist, np.full((count - picks, n), np.inf)])
+        vec = [np.concatenate([c, np.zeros((count - picks, n))]) for c in vec]
+    far = dist > max_range_m
+    return np.stack([np.where(far, 0.0, c) for c in vec]), np.where(far, max_range_m, dist)
 
 
 def nearest_obstacles_body(
@@ -208,22 +239,6 @@ def nearest_obstacles_body(
     track's obstacles, or farther than ``max_range_m``, hold a zero vector and the distance
     ``max_range_m`` (never NaN). Inside an obstacle the vector is zero and the distance 0.
     """
-    p = np.asarray(position_m, dtype=np.float64)
-    n = p.shape[0]
-    vec = [a - p[:, i, None] for i, a in enumerate(_closest_points(track, p))]
-    dist = np.sqrt(vec[0] * vec[0] + vec[1] * vec[1] + vec[2] * vec[2])
-    m = dist.shape[1]
-    picks = min(count, m)
-    flat = np.empty((n, picks), dtype=np.int64)  # row-major index into (N, P + B)
-    left, rows = dist.copy(), np.arange(n) * m
-    for j in range(picks):  # a stable partial sort: the nearest left, ``picks`` times
-        flat[:, j] = rows + left.argmin(axis=1)
-        if j + 1 < picks:
-            left.ravel()[flat[:, j]] = np.inf
-    dist, vec = np.take(dist, flat), [np.take(c, flat) for c in vec]
-    if picks < count:  # slots beyond the track's obstacles
-        dist = np.concatenate([dist, np.full((n, count - picks), np.inf)], axis=1)
-        vec = [np.concatenate([c, np.zeros((n, count - picks))], axis=1) for c in vec]
-    far = dist > max_range_m
-    vec = [np.where(far, 0.0, c) for c in vec]
-    return _body_components(rotation_body, vec), np.where(far, max_range_m, dist)
+    p = np.asarray(position_m, dtype=np.float64).T
+    vec, dist = nearest_obstacles_world(track, p, count, max_range_m)
+    return _env_first(to_body(rotation_entries(rotation_body), vec)), dist.T

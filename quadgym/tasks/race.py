@@ -68,11 +68,10 @@ from quadgym.geometry import (
     KINDS,
     TrackBatch,
     fibonacci_directions,
-    nearest_obstacles_body,
-    next_gates_body,
     range_sensor,
 )
 from quadgym.geometry.batch import GT
+from quadgym.geometry.sensing import nearest_obstacles_world, next_gates_world, to_body
 from quadgym.tasks.base import Task
 from quadgym.tasks.config import TaskConfig
 from quadgym.tasks.core import fly_substeps, norm3, rotation_rows
@@ -312,24 +311,29 @@ class RaceTask(Task):
         )
 
     def _reference_inputs(self, s: TaskState, vel, rot):
-        """The ``gates``, ``obstacles`` and ``rays`` rows (module docstring)."""
-        x, rc = s.x, self.race
+        """The ``gates``, ``obstacles`` and ``rays`` rows (module docstring): every world
+        vector turned into the body frame at once, env last throughout."""
+        x, rc, n = s.x, self.race, s.num_envs
         batch = self.tracks(s.task_fields)
-        pos, rot = x[S.POSITION].T, list(rot)
+        pos, rot, count = x[S.POSITION], list(rot), rc.next_gates
         gate = s.task_fields["race"][COUNTER].astype(np.int64)
-        centre, normal = next_gates_body(batch, gate, pos, rot, rc.next_gates)
-        own = {"gates": np.concatenate([centre, normal], axis=-1).reshape(s.num_envs, -1).T}
+        vectors = [*next_gates_world(batch, gate, pos, count)]
+        if rc.obstacles:
+            near, dist = nearest_obstacles_world(batch, pos, rc.obstacles, rc.obstacle_range_m)
+            vectors.append(near)
+        body = to_body(rot, np.concatenate(vectors, axis=1))  # (3, K, N)
+        gates = np.concatenate([body[:, :count], body[:, count : 2 * count]])  # (6, count, N)
+        own = {"gates": gates.transpose(1, 0, 2).reshape(-1, n)}
         if rc.observation_frame == "body":
             own["height"] = -x[S.POSITION][2:3]
-            own["body_vel"] = _rows(body_components(rot, vel), s.num_envs)
-            own["gravity"] = _rows(rot[6:9], s.num_envs)
+            own["body_vel"] = _rows(body_components(rot, vel), n)
+            own["gravity"] = _rows(rot[6:9], n)
         if rc.obstacles:
-            vec, dist = nearest_obstacles_body(batch, pos, rot, rc.obstacles, rc.obstacle_range_m)
-            rows = np.concatenate([vec, dist[..., None]], axis=-1)
-            own["obstacles"] = rows.reshape(s.num_envs, -1).T
+            rows = np.concatenate([body[:, 2 * count :], dist[None]])  # (4, obstacles, N)
+            own["obstacles"] = rows.transpose(1, 0, 2).reshape(-1, n)
         if self.rays is not None:
-            matrices = _matrices(rot, s.num_envs)
-            own["rays"] = range_sensor(batch, pos, matrices, self.rays, rc.range_max_m).T
+            matrices = _matrices(rot, n)
+            own["rays"] = range_sensor(batch, pos.T, matrices, self.rays, rc.range_max_m).T
         return vel, {"own": own}
 
     def success(self, state, code, terminated):
