@@ -89,13 +89,14 @@ def _mpc(params: QuadrotorParams, options: dict[str, Any]) -> MPCController:
     return MPCController.from_config(params, options["dt"])
 
 
-def race_agent(tilt_rad: float, horizon: str | None = None) -> Callable:
+def race_agent(tilt_rad: float, horizon: str | None = None, surveyed: bool = False) -> Callable:
     """The race agent around a tracker: the plan's tilt limit; ``horizon="mpc"``: the MPC's
-    horizon steps (docs/racing.md "Race baselines")."""
+    horizon steps; ``surveyed``: it knows the level-2 moves (docs/racing.md "Race
+    baselines")."""
 
     def make(controller, name: str, params: QuadrotorParams):
         steps = controller.horizon if horizon == "mpc" else None
-        return MinSnapRaceAgent(controller, name, params, tilt_rad, steps)
+        return MinSnapRaceAgent(controller, name, params, tilt_rad, steps, surveyed)
 
     return make
 
@@ -119,6 +120,11 @@ CONTROLLERS: dict[str, ControllerSpec] = {
     "minsnap-lqr": ControllerSpec(_feedforward(_lqr("lag_aware")), agent=race_agent(0.25)),
     "minsnap-lqi": ControllerSpec(_lqi_ff, agent=race_agent(0.25)),
     "minsnap-mpc": ControllerSpec(_mpc, agent=race_agent(0.35, "mpc")),
+    # ... on each episode's track as a level-2 perturbation moved it
+    "minsnap-lqr-surveyed": ControllerSpec(
+        _feedforward(_lqr("lag_aware")), agent=race_agent(0.25, surveyed=True)
+    ),
+    "minsnap-mpc-surveyed": ControllerSpec(_mpc, agent=race_agent(0.35, "mpc", surveyed=True)),
 }
 GROUPS: dict[str, tuple[str, ...]] = {"lqr": ("lqr-rigid", "lqr-lag")}
 GROUPS["lqr-ff"] = ("lqr-rigid-ff", "lqr-lag-ff")

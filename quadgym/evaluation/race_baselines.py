@@ -16,7 +16,9 @@ counter, as a race system tells a racer). Time is counted from the rollout's res
 env's track is the nominal one its episode drew, as a racer knows it (the task field
 ``track_index`` into the pool of :class:`~quadgym.tasks.race_tracks.RaceTracks`: the named
 track at levels 0-2, the episode's random track at level 3); level-2 perturbations are not
-known to it.
+known to it. The ``-surveyed`` agents know them: they plan each env's track as its episode
+moved it and read the next gate's pose from it, as a team that surveys the gates before
+the race (the same knowledge a policy has of the next gates, which it observes).
 
 Plans take seconds, so each (track, vehicle, limits) is planned once per process and kept;
 a level-3 evaluation plans every pool track its episodes drew, and the references of the
@@ -95,15 +97,25 @@ class MinSnapRaceAgent(Agent):
         params: the design vehicle (planning and the tracker's model).
         tilt_rad: the plan's tilt limit.
         horizon: the reference horizon in control steps (MPC), or None.
+        surveyed: plan and localize on each env's track as its episode moved it (level 2),
+            not on the nominal one.
     """
 
     kind = "controller"
     observes = "observation"
     design_model = "nominal"
 
-    def __init__(self, tracker, name: str, params: QuadrotorParams, tilt_rad: float, horizon):
+    def __init__(
+        self,
+        tracker,
+        name: str,
+        params: QuadrotorParams,
+        tilt_rad: float,
+        horizon,
+        surveyed: bool = False,
+    ):
         self.tracker, self.name, self.params = tracker, name, params
-        self.tilt_rad, self.horizon = tilt_rad, horizon
+        self.tilt_rad, self.horizon, self.surveyed = tilt_rad, horizon, surveyed
         self.groups: list[tuple[RacePlan, np.ndarray]] = []  # (plan, its env rows)
         self.start = np.zeros((1, 3))
         self.index = np.zeros(1, dtype=np.int64)  # each env's pool track
@@ -124,10 +136,22 @@ class MinSnapRaceAgent(Agent):
         world, fields = env.task_core.world, env.task_state.task_fields
         index = np.asarray(fields["track_index"], dtype=np.int64)
         limits = Limits(max_tilt_rad=self.tilt_rad, vehicle_radius_m=env.cfg.race.vehicle_radius_m)
-        self.groups = [
-            (cached_plan(world.tracks[i], self.params, limits), np.flatnonzero(index == i))
-            for i in np.unique(index)
-        ]
+        if self.surveyed and world.perturbs:  # every env's own track: planned once, here
+            batch = env.task_core.tracks(fields)
+            self.groups = [
+                (
+                    plan_track(
+                        batch.track(i, world.tracks[k]), self.params, limits, best_effort=True
+                    ),
+                    [i],
+                )
+                for i, k in enumerate(index)
+            ]
+        else:
+            self.groups = [
+                (cached_plan(world.tracks[i], self.params, limits), np.flatnonzero(index == i))
+                for i in np.unique(index)
+            ]
         short = sum(plan.clearance_m < limits.clearance_m for plan, _ in self.groups)
         if short:
             warnings.warn(
@@ -161,10 +185,13 @@ class MinSnapRaceAgent(Agent):
             state = layout.decode_state(np.asarray(obs))
             state[:, S.POSITION] += self.start
             return state
-        pool = env.task_core.world.pool
-        counter = env.task_state.task_fields["race"][COUNTER].astype(np.int64)
-        column = self.index * pool.num_gates + counter % pool.num_gates
-        table = pool.gate_table[:, column]
+        fields, world = env.task_state.task_fields, env.task_core.world
+        counter = fields["race"][COUNTER].astype(np.int64)
+        if self.surveyed:  # the gates where they stand: the env's own batch
+            batch, rows = env.task_core.tracks(fields), np.arange(counter.size)
+        else:  # where the nominal track has them
+            batch, rows = world.pool, self.index
+        table = batch.gate_table[:, rows * batch.num_gates + counter % batch.num_gates]
         centre, normal = table[GT["cx"] : GT["cz"] + 1].T, table[GT["r00"] : GT["r20"] + 1].T
         return world_state_from_body(layout, obs, centre, normal)
 

@@ -15,7 +15,7 @@ from functools import cached_property
 
 import numpy as np
 
-from quadgym.geometry.shapes import frame_bars, rot_z, rot_zy
+from quadgym.geometry.shapes import Box, Gate, Pole, frame_bars, rot_z, rot_zy
 from quadgym.geometry.track import Track
 
 GATE_FIELDS = (
@@ -98,6 +98,35 @@ class TrackBatch:
             box_yaw_rad=arr(lambda b: b.yaw_rad, boxes, ()),
             laps=tracks[0].laps,
         )
+
+    def track(self, i: int, like: Track) -> Track:
+        """Env ``i``'s solids as a :class:`Track` (validated), with the start, laps and name
+        of ``like`` (its nominal track: a level-2 perturbation moves solids only)."""
+
+        def floats(a) -> tuple[float, ...]:
+            return tuple(float(v) for v in a)
+
+        gates = [
+            Gate(
+                center_m=floats(self.gate_center_m[i, k]),
+                yaw_rad=float(self.gate_yaw_rad[i, k]),
+                pitch_rad=float(self.gate_pitch_rad[i, k]),
+                width_m=float(2.0 * self.gate_half_opening_m[i, k, 0]),
+                height_m=float(2.0 * self.gate_half_opening_m[i, k, 1]),
+                frame_width_m=float(self.gate_frame_width_m[i, k]),
+                depth_m=float(self.gate_depth_m[i, k]),
+            )
+            for k in range(self.num_gates)
+        ]
+        poles = [
+            Pole(floats(xy), float(r), float(h))
+            for xy, r, h in zip(self.pole_xy_m[i], self.pole_radius_m[i], self.pole_height_m[i])
+        ]
+        boxes = [
+            Box(floats(c), floats(2.0 * half), float(yaw))
+            for c, half, yaw in zip(self.box_center_m[i], self.box_half_m[i], self.box_yaw_rad[i])
+        ]
+        return dataclasses.replace(like, gates=tuple(gates), poles=tuple(poles), boxes=tuple(boxes))
 
     # ------------------------------------------------------------------ sizes
     @property
