@@ -29,6 +29,8 @@ ppo:
   gamma: 0.99
   gae_lambda: 0.95
   clip_range: 0.2
+  # figure8 (levels 0 and 2) and technical at level 2 learn with --set ppo.ent_coef=0.003;
+  # loop4's lap is 1.8x slower with it (8.30 against 4.50 s; docs/racing.md "PPO")
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5

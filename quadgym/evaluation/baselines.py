@@ -124,6 +124,7 @@ CONTROLLERS: dict[str, ControllerSpec] = {
     "minsnap-lqr-surveyed": ControllerSpec(
         _feedforward(_lqr("lag_aware")), agent=race_agent(0.25, surveyed=True)
     ),
+    "minsnap-lqi-surveyed": ControllerSpec(_lqi_ff, agent=race_agent(0.25, surveyed=True)),
     "minsnap-mpc-surveyed": ControllerSpec(_mpc, agent=race_agent(0.35, "mpc", surveyed=True)),
 }
 GROUPS: dict[str, tuple[str, ...]] = {"lqr": ("lqr-rigid", "lqr-lag")}
