@@ -5,8 +5,8 @@
 # benchmarks/bench_train_crazyflie.py measures the wall time to >= 95 % success with a median
 # final error <= 2 cm over seeds 0-4. Sections as in hover_ppo.yaml. The PPO values and the
 # integral's radius are the best of the two rounds of configs/sweeps/crazyflie_fast.yaml (40
-# and 30 trials, seed 0); over seeds 0-4 all five reach the target in 30.9-37.5 s, median
-# 34.4 s, where the reference workload prints 0.94-0.98 s (the 18 s target is not met), and
+# and 30 trials, seed 0); over seeds 0-4 all five reach the target in 30.9-34.4 s, median
+# 32.7 s, where the reference workload prints 0.89-0.91 s (the 18 s target is not met), and
 # the values before the search reached it on 2 of 5 within 75 s (docs/results.md).
 env:
   task: hover
