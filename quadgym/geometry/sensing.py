@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from quadgym.dynamics.frames import body_components
 from quadgym.geometry.batch import GT, TrackBatch
 
 _TINY = 1e-12
@@ -152,15 +153,10 @@ def rotation_entries(rotation_body) -> list[np.ndarray]:
     return [rotation_body[:, j, i] for j in range(3) for i in range(3)]
 
 
-def to_body(rot, v) -> np.ndarray:
-    """``R^T v`` ``(3, K, N)`` of world vectors given as 3 components ``(K, N)``; ``rot``:
-    :func:`rotation_entries`."""
-    return np.stack([rot[i] * v[0] + rot[3 + i] * v[1] + rot[6 + i] * v[2] for i in range(3)])
-
-
-def _env_first(v: np.ndarray) -> np.ndarray:
-    """``(3, K, N)`` -> ``(N, K, 3)``."""
-    return v.transpose(2, 1, 0)
+def _body_env_first(rot, v: np.ndarray) -> np.ndarray:
+    """``R^T v`` ``(N, K, 3)`` of world vectors ``v`` ``(3, K, N)``
+    (:func:`~quadgym.dynamics.frames.body_components`); ``rot``: :func:`rotation_entries`."""
+    return np.stack(body_components(rot, v)).transpose(2, 1, 0)
 
 
 def next_gates_world(track: TrackBatch, next_gate, position, count: int = 2):
@@ -183,7 +179,7 @@ def next_gates_body(
     p = np.asarray(position_m, dtype=np.float64).T
     centre, normal = next_gates_world(track, next_gate, p, count)
     rot = rotation_entries(rotation_body)
-    return _env_first(to_body(rot, centre)), _env_first(to_body(rot, normal))
+    return _body_env_first(rot, centre), _body_env_first(rot, normal)
 
 
 def _closest_points(track: TrackBatch, p) -> list[np.ndarray]:
@@ -241,4 +237,4 @@ def nearest_obstacles_body(
     """
     p = np.asarray(position_m, dtype=np.float64).T
     vec, dist = nearest_obstacles_world(track, p, count, max_range_m)
-    return _env_first(to_body(rotation_entries(rotation_body), vec)), dist.T
+    return _body_env_first(rotation_entries(rotation_body), vec), dist.T

@@ -71,7 +71,7 @@ from quadgym.geometry import (
     range_sensor,
 )
 from quadgym.geometry.batch import GT
-from quadgym.geometry.sensing import nearest_obstacles_world, next_gates_world, to_body
+from quadgym.geometry.sensing import nearest_obstacles_world, next_gates_world
 from quadgym.tasks.base import Task
 from quadgym.tasks.config import TaskConfig
 from quadgym.tasks.core import fly_substeps, norm3, rotation_rows
@@ -321,7 +321,7 @@ class RaceTask(Task):
         if rc.obstacles:
             near, dist = nearest_obstacles_world(batch, pos, rc.obstacles, rc.obstacle_range_m)
             vectors.append(near)
-        body = to_body(rot, np.concatenate(vectors, axis=1))  # (3, K, N)
+        body = np.stack(body_components(rot, np.concatenate(vectors, axis=1)))  # (3, K, N)
         gates = np.concatenate([body[:, :count], body[:, count : 2 * count]])  # (6, count, N)
         own = {"gates": gates.transpose(1, 0, 2).reshape(-1, n)}
         if rc.observation_frame == "body":
