@@ -297,6 +297,21 @@ def _netns_pids(holder: int) -> list[int]:
     return out
 
 
+ALIVE = (
+    "import sys, ray; ray.init(address=sys.argv[1], logging_level='ERROR', log_to_driver=False); "
+    "print(sum(n['Alive'] for n in ray.nodes()))"
+)
+
+
+def alive_nodes(inside: list[str], address: str) -> int:
+    """The number of alive Ray nodes at ``address``, asked from inside the namespace."""
+    env = {**os.environ, "RAY_USAGE_STATS_ENABLED": "0"}
+    res = subprocess.run(
+        [*inside, PY, "-c", ALIVE, address], env=env, capture_output=True, text=True, timeout=120
+    )
+    return int(res.stdout.split()[-1]) if res.returncode == 0 and res.stdout.split() else 0
+
+
 @pytest.fixture
 def loopback_cluster():
     """A head and one worker node (1 CPU each) on 127.0.0.1 in a private network namespace;
@@ -343,7 +358,11 @@ def loopback_cluster():
                 [*inside, *cmd], env=env, capture_output=True, text=True, timeout=120
             )
             assert res.returncode == 0, res.stderr[-2000:]
-        yield inside, f"127.0.0.1:{port}"
+        address = f"127.0.0.1:{port}"
+        # `ray start` returns before the worker's raylet has registered with the head; a sweep
+        # started earlier sees one node and runs every trial there
+        wait_for(lambda: alive_nodes(inside, address) == 2, 90, "the worker node to join")
+        yield inside, address
     finally:
         pids = _netns_pids(holder.pid)
         for sig in (signal.SIGTERM, signal.SIGKILL):
@@ -383,6 +402,8 @@ def test_cluster_sweep_interrupted_and_resumed(tmp_path, loopback_cluster):
             proc.kill()
     assert code == 130, err[-3000:]
     assert f"--resume {sweep_dir}" in err
+    assert "Ray has 2 CPUs" in out, out[-3000:]
+    assert alive_nodes(inside, address) == 2, "the worker node left the cluster during the sweep"
     before = {n: (sweep_dir / "trials" / n / "summary.json").stat().st_mtime_ns for n in done}
     nrows = {n: len(rows(tune_dir / n)) for n in done}
 
