@@ -1,7 +1,7 @@
 """The race world: gates, obstacles, tracks, and batched gate, contact and range checks.
 
-Pure NumPy/SciPy (imports only ``quadgym.config`` and ``quadgym.dynamics.frames``
-besides): no task, no env. See docs/racing.md. World frame NED (z down, altitude = -z),
+NumPy/SciPy, and numba for the contact and gate loops (:mod:`.sweep`); imports only
+``quadgym.config`` and ``quadgym.dynamics.frames`` besides: no task, no env. See docs/racing.md. World frame NED (z down, altitude = -z),
 docs/model.md "Frames".
 """
 
