@@ -1,8 +1,8 @@
 """The race world: gates, obstacles, tracks, and batched gate, contact and range checks.
 
-NumPy/SciPy, and numba for the contact and gate loops (:mod:`.sweep`); imports only
-``quadgym.config`` and ``quadgym.dynamics.frames`` besides: no task, no env. See docs/racing.md. World frame NED (z down, altitude = -z),
-docs/model.md "Frames".
+NumPy/SciPy, and numba for the loops over the envs (:mod:`.sweep`, :mod:`.nearby`);
+imports only ``quadgym.config`` and ``quadgym.files`` besides: no task, no env.
+See docs/racing.md. World frame NED (z down, altitude = -z), docs/model.md "Frames".
 """
 
 from quadgym.geometry.batch import TrackBatch

@@ -14,14 +14,16 @@ has at hand).
   the body frame.
 * :func:`nearest_obstacles_body`: vector to the closest surface point of the ``count``
   nearest poles and boxes, in the body frame, with the distance.
+
+The last two are compiled loops over the envs (:mod:`.nearby`); :func:`next_gate_rows` and
+:func:`nearest_obstacle_rows` give their rows env last, as the race observation reads them.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from quadgym.dynamics.frames import body_components
-from quadgym.geometry.batch import GT, TrackBatch
+from quadgym.geometry.batch import TrackBatch
 
 _TINY = 1e-12
 
@@ -145,85 +147,51 @@ def range_sensor(
     return np.minimum(t, max_range_m)
 
 
-def rotation_entries(rotation_body) -> list[np.ndarray]:
-    """R's 9 row-major entries ``(N,)`` each (``R[j, i]`` at ``3 j + i``), from ``(N, 3, 3)``
-    or already the 9 entries."""
+def rotation_entries(rotation_body) -> np.ndarray:
+    """R's 9 row-major entries ``(9, N)`` (``R[j, i]`` at ``3 j + i``), from ``(N, 3, 3)``
+    or already the 9 entries (arrays ``(N,)``, or floats for constant entries)."""
     if isinstance(rotation_body, (tuple, list)):
-        return [np.asarray(r) for r in rotation_body]
-    return [rotation_body[:, j, i] for j in range(3) for i in range(3)]
+        n = next((np.size(r) for r in rotation_body if np.ndim(r)), 1)
+        return np.stack([np.broadcast_to(np.asarray(r, np.float64), (n,)) for r in rotation_body])
+    return np.ascontiguousarray(np.asarray(rotation_body, np.float64).reshape(-1, 9).T)
 
 
-def _body_env_first(rot, v: np.ndarray) -> np.ndarray:
-    """``R^T v`` ``(N, K, 3)`` of world vectors ``v`` ``(3, K, N)``
-    (:func:`~quadgym.dynamics.frames.body_components`); ``rot``: :func:`rotation_entries`."""
-    return np.stack(body_components(rot, v)).transpose(2, 1, 0)
+def next_gate_rows(track: TrackBatch, next_gate, position, rot, count: int = 2) -> np.ndarray:
+    """``(6 count, N)``: per gate ahead the body-frame vector from ``position`` ``(3, N)`` to
+    its centre, then its normal (pass direction); ``rot`` :func:`rotation_entries`. Gate
+    ``j`` ahead is ``(next_gate + j) % G``, so the last gates of a lap see the first gates of
+    the next."""
+    from quadgym.geometry import nearby  # compiled on first use (numba)
+
+    counter = np.ascontiguousarray(next_gate, dtype=np.int64).reshape(track.num_envs)
+    pos = np.ascontiguousarray(position, dtype=np.float64)
+    return nearby.gate_rows(track.gate_table, track.num_gates, counter, pos, rot, count)
 
 
-def next_gates_world(track: TrackBatch, next_gate, position, count: int = 2):
-    """World vector from ``position`` ``(3, N)`` to the centre of each of the next ``count``
-    gates, and their normals: ``(3, count, N)`` each. Gate ``j`` ahead is
-    ``(next_gate + j) % G``, so the last gates of a lap see the first gates of the next."""
-    n, g = track.num_envs, track.num_gates
-    ahead = np.asarray(next_gate, dtype=np.int64).reshape(1, n) + np.arange(count)[:, None]
-    column = ahead % g + np.arange(n) * g  # (count, N) into the env-major gate table
-    table = track.gate_table
-    centre = np.take(table[GT["cx"] : GT["cz"] + 1], column, axis=1) - position[:, None]
-    return centre, np.take(table[GT["r00"] : GT["r20"] + 1], column, axis=1)  # normal: x axis
+def nearest_obstacle_rows(
+    track: TrackBatch, position, rot, count: int = 2, max_range_m: float = 10.0
+) -> np.ndarray:
+    """``(4 count, N)``: per slot the body-frame vector from ``position`` ``(3, N)`` to the
+    closest point of the nearest poles/boxes, then its distance
+    (:func:`nearest_obstacles_body` says which and how they are padded)."""
+    from quadgym.geometry import nearby  # compiled on first use (numba)
+
+    center, half, box_rot = track.box_columns
+    pos = np.ascontiguousarray(position, dtype=np.float64)
+    return nearby.obstacle_rows(
+        track.pole_columns, center, half, box_rot, pos, rot, count, float(max_range_m)
+    )
 
 
 def next_gates_body(
     track: TrackBatch, next_gate, position_m, rotation_body, count: int = 2
 ) -> tuple[np.ndarray, np.ndarray]:
     """Centre ``(N, count, 3)`` and normal ``(N, count, 3)`` of the next gates, body frame
-    (:func:`next_gates_world` turned by ``R^T``)."""
+    (:func:`next_gate_rows`)."""
     p = np.asarray(position_m, dtype=np.float64).T
-    centre, normal = next_gates_world(track, next_gate, p, count)
-    rot = rotation_entries(rotation_body)
-    return _body_env_first(rot, centre), _body_env_first(rot, normal)
-
-
-def _closest_points(track: TrackBatch, p) -> list[np.ndarray]:
-    """Closest surface points of every pole and box to ``p`` ``(3, N)``: 3 components
-    ``(P + B, N)``, the poles first."""
-    px, py, rad, hgt = track.pole_columns
-    rx, ry = p[0] - px, p[1] - py
-    rho = np.sqrt(rx * rx + ry * ry)
-    scale = np.minimum(1.0, rad / np.maximum(rho, _TINY))
-    z = np.minimum(np.maximum(p[2], -hgt), 0.0)  # np.clip, without its overhead
-    pole = [px + rx * scale, py + ry * scale, z]
-    if track.box_center_m.shape[1] == 0:
-        return pole
-    c, half, rot = track.box_columns
-    d = [p[j] - c[j] for j in range(3)]
-    local = [rot[0, i] * d[0] + rot[1, i] * d[1] + rot[2, i] * d[2] for i in range(3)]
-    q = [np.minimum(np.maximum(local[i], -half[i]), half[i]) for i in range(3)]
-    box = [c[i] + (rot[i, 0] * q[0] + rot[i, 1] * q[1] + rot[i, 2] * q[2]) for i in range(3)]
-    return [np.concatenate([pole[i], box[i]]) for i in range(3)]
-
-
-def nearest_obstacles_world(
-    track: TrackBatch, position, count: int = 2, max_range_m: float = 10.0
-) -> tuple[np.ndarray, np.ndarray]:
-    """World vectors ``(3, count, N)`` from ``position`` ``(3, N)`` to the closest points of
-    the nearest poles/boxes, and their distances ``(count, N)``
-    (:func:`nearest_obstacles_body` says which and how they are padded)."""
-    n = position.shape[1]
-    vec = [a - position[i] for i, a in enumerate(_closest_points(track, position))]
-    dist = np.sqrt(vec[0] * vec[0] + vec[1] * vec[1] + vec[2] * vec[2])
-    m = dist.shape[0]
-    picks = min(count, m)
-    flat = np.empty((picks, n), dtype=np.int64)  # row-major index into (P + B, N)
-    left, columns = dist.copy(), np.arange(n)
-    for j in range(picks):  # a stable partial sort: the nearest left, ``picks`` times
-        flat[j] = left.argmin(axis=0) * n + columns
-        if j + 1 < picks:
-            left.ravel()[flat[j]] = np.inf
-    dist, vec = np.take(dist, flat), [np.take(c, flat) for c in vec]
-    if picks < count:  # slots beyond the track's obstacles
-        dist = np.concatenate([dist, np.full((count - picks, n), np.inf)])
-        vec = [np.concatenate([c, np.zeros((count - picks, n))]) for c in vec]
-    far = dist > max_range_m
-    return np.stack([np.where(far, 0.0, c) for c in vec]), np.where(far, max_range_m, dist)
+    rows = next_gate_rows(track, next_gate, p, rotation_entries(rotation_body), count)
+    rows = rows.reshape(count, 2, 3, -1).transpose(3, 1, 0, 2)  # (N, centre/normal, count, 3)
+    return rows[:, 0], rows[:, 1]
 
 
 def nearest_obstacles_body(
@@ -236,5 +204,6 @@ def nearest_obstacles_body(
     ``max_range_m`` (never NaN). Inside an obstacle the vector is zero and the distance 0.
     """
     p = np.asarray(position_m, dtype=np.float64).T
-    vec, dist = nearest_obstacles_world(track, p, count, max_range_m)
-    return _body_env_first(rotation_entries(rotation_body), vec), dist.T
+    rot = rotation_entries(rotation_body)
+    rows = nearest_obstacle_rows(track, p, rot, count, max_range_m).reshape(count, 4, -1)
+    return rows[:, :3].transpose(2, 0, 1), rows[:, 3].T

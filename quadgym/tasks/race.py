@@ -71,7 +71,7 @@ from quadgym.geometry import (
     range_sensor,
 )
 from quadgym.geometry.batch import GT
-from quadgym.geometry.sensing import nearest_obstacles_world, next_gates_world
+from quadgym.geometry.sensing import nearest_obstacle_rows, next_gate_rows
 from quadgym.tasks.base import Task
 from quadgym.tasks.config import TaskConfig
 from quadgym.tasks.core import fly_substeps, norm3, rotation_rows
@@ -311,26 +311,21 @@ class RaceTask(Task):
         )
 
     def _reference_inputs(self, s: TaskState, vel, rot):
-        """The ``gates``, ``obstacles`` and ``rays`` rows (module docstring): every world
-        vector turned into the body frame at once, env last throughout."""
+        """The ``gates``, ``obstacles`` and ``rays`` rows (module docstring), env last, the
+        first two in the body frame straight from their compiled loops."""
         x, rc, n = s.x, self.race, s.num_envs
         batch = self.tracks(s.task_fields)
-        pos, rot, count = x[S.POSITION], list(rot), rc.next_gates
-        gate = s.task_fields["race"][COUNTER].astype(np.int64)
-        vectors = [*next_gates_world(batch, gate, pos, count)]
-        if rc.obstacles:
-            near, dist = nearest_obstacles_world(batch, pos, rc.obstacles, rc.obstacle_range_m)
-            vectors.append(near)
-        body = np.stack(body_components(rot, np.concatenate(vectors, axis=1)))  # (3, K, N)
-        gates = np.concatenate([body[:, :count], body[:, count : 2 * count]])  # (6, count, N)
-        own = {"gates": gates.transpose(1, 0, 2).reshape(-1, n)}
+        pos, entries = x[S.POSITION], _rows(rot, n)
+        gate = s.task_fields["race"][COUNTER]
+        own = {"gates": next_gate_rows(batch, gate, pos, entries, rc.next_gates)}
         if rc.observation_frame == "body":
             own["height"] = -x[S.POSITION][2:3]
             own["body_vel"] = _rows(body_components(rot, vel), n)
             own["gravity"] = _rows(rot[6:9], n)
         if rc.obstacles:
-            rows = np.concatenate([body[:, 2 * count :], dist[None]])  # (4, obstacles, N)
-            own["obstacles"] = rows.transpose(1, 0, 2).reshape(-1, n)
+            own["obstacles"] = nearest_obstacle_rows(
+                batch, pos, entries, rc.obstacles, rc.obstacle_range_m
+            )
         if self.rays is not None:
             matrices = _matrices(rot, n)
             own["rays"] = range_sensor(batch, pos.T, matrices, self.rays, rc.range_max_m).T
