@@ -54,18 +54,25 @@ def _pole_point(poles, j, e, x, y, z):
 
 
 @njit(cache=True)
-def _box_point(center, half, rot, j, e, p):
-    """The closest point of box ``j`` of env ``e`` to ``p`` (3,): c + R clamp(R^T (p - c))."""
-    d = p - center[:, j, e]
-    q = np.empty(3)
+def _box_vector(center, half, rot, j, e, p, vec, row):
+    """``vec[row]`` = the closest point of box ``j`` of env ``e`` to ``p`` (3,), minus ``p``:
+    c + R clamp(R^T (p - c)) - p."""
+    dx, dy, dz = p[0] - center[0, j, e], p[1] - center[1, j, e], p[2] - center[2, j, e]
+    q0 = min(
+        max(rot[0, 0, j, e] * dx + rot[1, 0, j, e] * dy + rot[2, 0, j, e] * dz, -half[0, j, e]),
+        half[0, j, e],
+    )
+    q1 = min(
+        max(rot[0, 1, j, e] * dx + rot[1, 1, j, e] * dy + rot[2, 1, j, e] * dz, -half[1, j, e]),
+        half[1, j, e],
+    )
+    q2 = min(
+        max(rot[0, 2, j, e] * dx + rot[1, 2, j, e] * dy + rot[2, 2, j, e] * dz, -half[2, j, e]),
+        half[2, j, e],
+    )
     for i in range(3):
-        local = rot[0, i, j, e] * d[0] + rot[1, i, j, e] * d[1] + rot[2, i, j, e] * d[2]
-        q[i] = min(max(local, -half[i, j, e]), half[i, j, e])
-    out = np.empty(3)
-    for i in range(3):
-        turned = rot[i, 0, j, e] * q[0] + rot[i, 1, j, e] * q[1] + rot[i, 2, j, e] * q[2]
-        out[i] = center[i, j, e] + turned
-    return out
+        turned = rot[i, 0, j, e] * q0 + rot[i, 1, j, e] * q1 + rot[i, 2, j, e] * q2
+        vec[row, i] = center[i, j, e] + turned - p[i]
 
 
 @njit(cache=True)
@@ -87,9 +94,7 @@ def obstacle_rows(poles, box_center, box_half, box_rot, pos, rot, count, max_ran
             cx, cy, cz = _pole_point(poles, j, e, p[0], p[1], p[2])
             vec[j, 0], vec[j, 1], vec[j, 2] = cx - p[0], cy - p[1], cz - p[2]
         for j in range(num_boxes):
-            c = _box_point(box_center, box_half, box_rot, j, e, p)
-            for i in range(3):
-                vec[num_poles + j, i] = c[i] - p[i]
+            _box_vector(box_center, box_half, box_rot, j, e, p, vec, num_poles + j)
         for j in range(m):
             dist[j] = math.sqrt(vec[j, 0] ** 2 + vec[j, 1] ** 2 + vec[j, 2] ** 2)
             taken[j] = False

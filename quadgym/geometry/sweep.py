@@ -106,23 +106,24 @@ def _far_from_grid(stack, e, reach, g_origin, g_spacing, g_shape, g_dist, g_slac
     """Whether the grid proves env ``e``'s ball of segments beyond ``reach`` of every solid:
     the ball around the mean of the midpoints, the grid bound at its nearest node."""
     steps = stack.shape[0] - 1
-    c = np.zeros(3)
+    cx = cy = cz = 0.0
     for s in range(steps):
-        for k in range(3):
-            c[k] += 0.5 * (stack[s, e, k] + stack[s + 1, e, k]) / steps
+        cx += 0.5 * (stack[s, e, 0] + stack[s + 1, e, 0]) / steps
+        cy += 0.5 * (stack[s, e, 1] + stack[s + 1, e, 1]) / steps
+        cz += 0.5 * (stack[s, e, 2] + stack[s + 1, e, 2]) / steps
     extent = 0.0
     for s in range(steps):
         d2, m2 = 0.0, 0.0
-        for k in range(3):
+        for k, c in ((0, cx), (1, cy), (2, cz)):
             d = stack[s + 1, e, k] - stack[s, e, k]
-            m = 0.5 * (stack[s, e, k] + stack[s + 1, e, k]) - c[k]
+            m = 0.5 * (stack[s, e, k] + stack[s + 1, e, k]) - c
             d2 += d * d
             m2 += m * m
         extent = max(extent, math.sqrt(m2) + 0.5 * math.sqrt(d2))
     extent = extent * (1 + SLACK) + SLACK
     flat, d2 = 0, 0.0
-    for k in range(3):
-        u = (c[k] - g_origin[k]) / g_spacing
+    for k, c in ((0, cx), (1, cy), (2, cz)):
+        u = (c - g_origin[k]) / g_spacing
         i = min(max(np.rint(u), 0.0), g_shape[k] - 1.0)
         d = (u - i) * g_spacing
         d2 += d * d
@@ -181,10 +182,11 @@ def _box_candidate(center, half, rot, j, e, seg, kinds, params, ends, k):
 
 
 @njit(cache=True)
-def _settle(length, kinds, params, ends, k, best, radius, exact):
+def _settle(length, kinds, params, ends, k, best, radius, exact, d):
     """(smallest value, kind) of a segment of ``length`` over its ``k`` candidates and the
-    ground's ``best``; on a tie the later family (gate frame, box, pole) holds it."""
-    upper, d = best, np.empty((k, 2))
+    ground's ``best``; on a tie the later family (gate frame, box, pole) holds it. ``d``
+    ``(>= k, 2)``: room for the end distances."""
+    upper = best
     for i in range(k):
         a = params[i]
         d[i, 0] = _sdf(kinds[i], a, ends[i, 0], ends[i, 1], ends[i, 2])
@@ -239,6 +241,7 @@ def segment_minima(
     room = 4 * num_gates + num_poles + num_boxes
     kinds = np.empty(room, dtype=np.int64)
     params, ends, seg = np.empty((room, 4)), np.empty((room, 6)), np.empty(6)
+    end_d = np.empty((room, 2))
     for e in range(n):
         for s in range(steps):
             best[s, e] = -max(stack[s, e, 2], stack[s + 1, e, 2])
@@ -276,7 +279,7 @@ def segment_minima(
                     ends[k] = seg
                     k += 1
             best[s, e], kind[s, e] = _settle(
-                length, kinds, params, ends, k, best[s, e], radius, exact
+                length, kinds, params, ends, k, best[s, e], radius, exact, end_d
             )
     return best, kind
 
