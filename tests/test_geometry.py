@@ -406,3 +406,85 @@ def test_a_subset_keeps_the_derived_arrays_equal_to_computing_them_again():
         ):
             np.testing.assert_array_equal(a, b)
     assert full.head(6) is full
+
+
+def sensed_reference(b: TrackBatch, counter, pos, rot, count, max_range):
+    """The next gates and nearest obstacles written out env by env (body frame: R^T v)."""
+    n, g = b.num_envs, b.num_gates
+    gates, near, dist = np.zeros((n, count, 2, 3)), np.zeros((n, count, 3)), np.zeros((n, count))
+    for e in range(n):
+        rt = rot[e].T
+        for j in range(count):
+            k = (counter[e] + j) % g
+            gates[e, j, 0] = rt @ (b.gate_center_m[e, k] - pos[e])
+            gates[e, j, 1] = rt @ b.gate_rotation[e, k][:, 0]
+        points = []
+        for xy, r, h in zip(b.pole_xy_m[e], b.pole_radius_m[e], b.pole_height_m[e]):
+            radial = pos[e, :2] - xy
+            rho = np.linalg.norm(radial)
+            xy_c = xy + radial * min(1.0, r / max(rho, 1e-12))
+            points.append([*xy_c, min(max(pos[e, 2], -h), 0.0)])
+        for c, half, rb in zip(b.box_center_m[e], b.box_half_m[e], b.box_rotation[e]):
+            points.append(c + rb @ np.clip(rb.T @ (pos[e] - c), -half, half))
+        vecs = np.asarray(points).reshape(-1, 3) - pos[e]
+        d = np.linalg.norm(vecs, axis=1)
+        for slot, i in enumerate(np.argsort(d, kind="stable")[:count]):
+            if d[i] <= max_range:
+                near[e, slot], dist[e, slot] = rt @ vecs[i], d[i]
+            else:
+                dist[e, slot] = max_range
+        dist[e, len(d) :] = max_range
+    return gates, near, dist
+
+
+def test_next_gates_and_nearest_obstacles_equal_an_env_by_env_reference():
+    """The compiled rows against the definitions, on perturbed technical tracks (poles and a
+    box), at random poses, some inside the box, some far out of range."""
+    track = load_track("technical")
+    rng = np.random.default_rng(4)
+    n = 400
+    b = perturb(TrackBatch.from_track(track, n), rng)
+    pos = rng.uniform([-5, -5, -4], [25, 20, 0], (n, 3))
+    pos[:20] = b.box_center_m[:20, 0] + rng.uniform(-0.1, 0.1, (20, 3))  # inside the box
+    yaw, pitch = rng.uniform(-np.pi, np.pi, n), rng.uniform(-1, 1, n)
+    rot = np.einsum("nij,njk->nik", rot_z(yaw), rot_z(pitch)[:, [2, 0, 1]][:, :, [2, 0, 1]])
+    counter = rng.integers(0, 20, n)
+    for count, max_range in ((2, 6.0), (7, 30.0)):  # 7 slots: more than the 5 obstacles
+        want = sensed_reference(b, counter, pos, rot, count, max_range)
+        center, normal = next_gates_body(b, counter, pos, rot, count=count)
+        vec, dist = nearest_obstacles_body(b, pos, rot, count=count, max_range_m=max_range)
+        np.testing.assert_allclose(center, want[0][:, :, 0], atol=1e-12)
+        np.testing.assert_allclose(normal, want[0][:, :, 1], atol=1e-12)
+        np.testing.assert_allclose(vec, want[1], atol=1e-12)
+        np.testing.assert_allclose(dist, want[2], atol=1e-12)
+    assert (dist[:20, 0] == 0.0).all() and (dist == 30.0).any() and (dist < 6.0).any()
+
+
+def test_rays_stop_on_the_first_surface_they_meet():
+    """Every ray of a 16-ray sensor at random poses on technical: where it stops short of
+    the range the point lies on a solid's surface (gate bars, poles, box, ground), and no
+    point of the ray before it lies inside one; where it reports the range, none does."""
+    from quadgym.geometry.grid import _solid_distance
+    from quadgym.geometry.sensing import fibonacci_directions
+
+    track = load_track("technical")
+    rng = np.random.default_rng(6)
+    n, max_range = 300, 5.0
+    pos = rng.uniform([-3, -3, -4], [22, 18, -0.3], (n, 3))
+    rot = rot_z(rng.uniform(-np.pi, np.pi, n))
+    dirs = fibonacci_directions(16)
+    t = range_sensor(TrackBatch.from_track(track, n), pos, rot, dirs, max_range)
+    world = np.einsum("nij,kj->nki", rot, dirs)
+    one = TrackBatch.from_track(track)
+
+    def sdf(points):  # the solids' and the ground's signed distance
+        flat = points.reshape(-1, 3)
+        return np.minimum(_solid_distance(one, flat), -flat[:, 2]).reshape(points.shape[:-1])
+
+    hit = t < max_range
+    ends = pos[:, None] + t[..., None] * world
+    assert np.abs(sdf(ends[hit])).max() < 1e-9
+    frac = np.linspace(0.0, 1.0, 201)[:-1]  # before the stop (or along the whole range)
+    before = pos[:, None, None] + (t[..., None] * frac)[..., None] * world[:, :, None]
+    assert sdf(before).min() > -1e-9
+    assert 0.1 < hit.mean() < 0.9

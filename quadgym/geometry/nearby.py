@@ -14,10 +14,9 @@ import math
 import numpy as np
 from numba import njit
 
-from quadgym.geometry.batch import GT
+from quadgym.geometry.sweep import BAR_HX, CX, FLAT_HY, OUTER_HZ, R00, bar, gate_point, gate_vector
 
 _TINY = 1e-12
-_CX, _R0 = GT["cx"], GT["r00"]
 
 
 @njit(cache=True, inline="always")
@@ -36,11 +35,11 @@ def gate_rows(table, num_gates, counter, pos, rot, count):
     for e in range(n):
         for j in range(count):
             col = e * num_gates + (counter[e] + j) % num_gates
-            vx = table[_CX, col] - pos[0, e]
-            vy = table[_CX + 1, col] - pos[1, e]
-            vz = table[_CX + 2, col] - pos[2, e]
+            vx = table[CX, col] - pos[0, e]
+            vy = table[CX + 1, col] - pos[1, e]
+            vz = table[CX + 2, col] - pos[2, e]
             _body(rot, e, vx, vy, vz, out, 6 * j)
-            _body(rot, e, table[_R0, col], table[_R0 + 1, col], table[_R0 + 2, col], out, 6 * j + 3)
+            _body(rot, e, table[R00, col], table[R00 + 1, col], table[R00 + 2, col], out, 6 * j + 3)
     return out
 
 
@@ -111,4 +110,134 @@ def obstacle_rows(poles, box_center, box_half, box_rot, pos, rot, count, max_ran
             taken[pick] = True
             _body(rot, e, vec[pick, 0], vec[pick, 1], vec[pick, 2], out, row)
             out[row + 3, e] = best
+    return out
+
+
+@njit(cache=True, inline="always")
+def _safe(d):
+    """``d`` kept at least _TINY away from 0 (its sign kept; 0 counts as positive)."""
+    if abs(d) < _TINY:
+        return -_TINY if d < 0 else _TINY
+    return d
+
+
+@njit(cache=True)
+def _slab(ox, oy, oz, dx, dy, dz, hx, hy, hz):
+    """Entry distance of the ray o + t d into the box |x| <= h (its own frame): 0 from
+    inside, inf when missed (Kay and Kajiya's slabs)."""
+    t_near, t_far = -math.inf, math.inf
+    for o, d, h in ((ox, dx, hx), (oy, dy, hy), (oz, dz, hz)):
+        inv = 1.0 / _safe(d)
+        t1, t2 = (-h - o) * inv, (h - o) * inv
+        t_near, t_far = max(t_near, min(t1, t2)), min(t_far, max(t1, t2))
+    return max(t_near, 0.0) if t_far >= max(t_near, 0.0) else math.inf
+
+
+@njit(cache=True)
+def _ray_box(half, rot, j, e, bx, by, bz, dx, dy, dz):
+    """Hit distance of a ray from ``b`` (world, off box ``j``'s centre) along ``d`` to box
+    ``j`` of env ``e``, in the box's frame (R^T b, R^T d)."""
+    lo, ld = np.empty(3), np.empty(3)
+    for i in range(3):
+        r0, r1, r2 = rot[0, i, j, e], rot[1, i, j, e], rot[2, i, j, e]
+        lo[i], ld[i] = r0 * bx + r1 * by + r2 * bz, r0 * dx + r1 * dy + r2 * dz
+    return _slab(
+        lo[0], lo[1], lo[2], ld[0], ld[1], ld[2], half[0, j, e], half[1, j, e], half[2, j, e]
+    )
+
+
+@njit(cache=True)
+def _ray_gate(t, col, ox, oy, oz, dx, dy, dz, max_range):
+    """Hit distance of a world ray to gate ``col``'s 4 bars; only a ray that enters the
+    gate's outer box within range is tested against them."""
+    lx, ly, lz = gate_point(t, col, ox, oy, oz)
+    ux, uy, uz = gate_vector(t, col, dx, dy, dz)
+    if (
+        _slab(lx, ly, lz, ux, uy, uz, t[BAR_HX, col], t[FLAT_HY, col], t[OUTER_HZ, col])
+        >= max_range
+    ):
+        return math.inf
+    hit = math.inf
+    for b in range(4):
+        cy, cz, hx, hy, hz = bar(t, col, b)
+        hit = min(hit, _slab(lx, ly - cy, lz - cz, ux, uy, uz, hx, hy, hz))
+    return hit
+
+
+@njit(cache=True)
+def _ray_pole(rx, ry, z0, dx, dy, dz, radius, height):
+    """Hit distance of a ray from (rx, ry) off the pole's axis, at z0, to its side or top
+    disk (inf if missed)."""
+    top = -height
+    a = dx * dx + dy * dy
+    b = 2.0 * (rx * dx + ry * dy)
+    c = rx * rx + ry * ry - radius * radius
+    disc = b * b - 4.0 * a * c
+    t_side = 0.0 if c <= 0.0 else (-b - math.sqrt(max(disc, 0.0))) / (2.0 * max(a, _TINY))
+    z_side = z0 + t_side * dz
+    side = disc >= 0.0 and t_side >= 0.0 and top <= z_side <= 0.0 and (a > _TINY or c <= 0.0)
+    t_top = (top - z0) / _safe(dz)
+    tx, ty = rx + t_top * dx, ry + t_top * dy
+    on_top = t_top >= 0.0 and tx * tx + ty * ty <= radius * radius
+    return min(t_side if side else math.inf, t_top if on_top else math.inf)
+
+
+@njit(cache=True)
+def ray_distances(
+    table,
+    gate_bound,
+    num_gates,
+    poles,
+    box_center,
+    box_half,
+    box_rot,
+    box_bound,
+    origin,
+    rotation,
+    directions,
+    max_range,
+):
+    """``(N, K)``: along K unit body-frame ``directions`` ``(K, 3)`` from ``origin``
+    ``(N, 3)`` (body-to-world ``rotation`` ``(N, 3, 3)``), the distance to the first solid
+    (gate bars, boxes, poles, the ground), clipped to ``max_range``. A solid is tested only
+    if its bounding sphere (a pole: its axis) starts within range."""
+    n, k = origin.shape[0], directions.shape[0]
+    out = np.empty((n, k))
+    near_g = np.empty(num_gates, dtype=np.int64)
+    for e in range(n):
+        ox, oy, oz = origin[e, 0], origin[e, 1], origin[e, 2]
+        m = 0
+        for g in range(num_gates):
+            col = e * num_gates + g
+            cx, cy, cz = table[CX, col] - ox, table[CX + 1, col] - oy, table[CX + 2, col] - oz
+            if math.sqrt(cx * cx + cy * cy + cz * cz) - gate_bound[e, g] <= max_range:
+                near_g[m] = col
+                m += 1
+        for r in range(k):
+            d = directions[r]
+            rt = rotation[e]
+            dx = rt[0, 0] * d[0] + rt[0, 1] * d[1] + rt[0, 2] * d[2]
+            dy = rt[1, 0] * d[0] + rt[1, 1] * d[1] + rt[1, 2] * d[2]
+            dz = rt[2, 0] * d[0] + rt[2, 1] * d[1] + rt[2, 2] * d[2]
+            hit = math.inf
+            if oz >= 0.0:
+                hit = 0.0
+            elif dz > _TINY:
+                hit = -oz / _safe(dz)
+            for i in range(m):
+                hit = min(hit, _ray_gate(table, near_g[i], ox, oy, oz, dx, dy, dz, max_range))
+            for j in range(box_center.shape[1]):
+                bx, by, bz = (
+                    ox - box_center[0, j, e],
+                    oy - box_center[1, j, e],
+                    oz - box_center[2, j, e],
+                )
+                if math.sqrt(bx * bx + by * by + bz * bz) - box_bound[e, j] <= max_range:
+                    hit = min(hit, _ray_box(box_half, box_rot, j, e, bx, by, bz, dx, dy, dz))
+            for j in range(poles.shape[1]):
+                rx, ry = ox - poles[0, j, e], oy - poles[1, j, e]
+                if math.sqrt(rx * rx + ry * ry) - poles[2, j, e] > max_range:
+                    continue
+                hit = min(hit, _ray_pole(rx, ry, oz, dx, dy, dz, poles[2, j, e], poles[3, j, e]))
+            out[e, r] = min(hit, max_range)
     return out

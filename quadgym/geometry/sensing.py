@@ -15,7 +15,7 @@ has at hand).
 * :func:`nearest_obstacles_body`: vector to the closest surface point of the ``count``
   nearest poles and boxes, in the body frame, with the distance.
 
-The last two are compiled loops over the envs (:mod:`.nearby`); :func:`next_gate_rows` and
+All three are compiled loops over the envs (:mod:`.nearby`); :func:`next_gate_rows` and
 :func:`nearest_obstacle_rows` give their rows env last, as the race observation reads them.
 """
 
@@ -24,92 +24,6 @@ from __future__ import annotations
 import numpy as np
 
 from quadgym.geometry.batch import TrackBatch
-
-_TINY = 1e-12
-
-
-def _safe(d):
-    return np.where(np.abs(d) < _TINY, np.where(d < 0, -_TINY, _TINY), d)
-
-
-def _env_min(n: int, env: np.ndarray, t: np.ndarray) -> np.ndarray:
-    """``(N, K)``: per env the smallest row of ``t`` ``(P, K)`` (``env`` sorted; inf if none)."""
-    out = np.full((n, t.shape[1]), np.inf)
-    if env.size:
-        starts = np.flatnonzero(np.concatenate([[True], env[1:] != env[:-1]]))
-        out[env[starts]] = np.minimum.reduceat(t, starts, axis=0)
-    return out
-
-
-def _slab(o, d, half) -> np.ndarray:
-    """Entry distance of rays ``o + t d`` into boxes ``|x| <= half`` (all ``(..., 3)``, the
-    box frame); 0 from inside, inf when missed (Kay and Kajiya's slabs)."""
-    inv = 1.0 / _safe(d)
-    t1, t2 = (-half - o) * inv, (half - o) * inv
-    lo, hi = np.minimum(t1, t2), np.maximum(t1, t2)
-    t_near = np.maximum(np.maximum(lo[..., 0], lo[..., 1]), lo[..., 2])
-    t_far = np.minimum(np.minimum(hi[..., 0], hi[..., 1]), hi[..., 2])
-    hit = t_far >= np.maximum(t_near, 0.0)
-    return np.where(hit, np.maximum(t_near, 0.0), np.inf)
-
-
-def _in_range(centers, bound, origin, max_range_m):
-    """``(env, obj)`` pairs, env-sorted, whose bounding sphere starts within the range."""
-    d = centers - origin[:, None]
-    dist = np.sqrt((d * d).sum(-1))
-    return np.nonzero(dist - bound <= max_range_m)
-
-
-def _ray_bars(origin, dirs, track: TrackBatch, max_range_m) -> np.ndarray:
-    """Hit distance ``(N, K)`` to the nearest gate bar, rays taken into each gate's frame;
-    only the rays that enter a gate's outer box are tested against its 4 bars."""
-    env, gate = _in_range(track.gate_center_m, track.gate_bound_m, origin, max_range_m)
-    rot = track.gate_rotation[env, gate]
-    o = np.matmul((origin[env] - track.gate_center_m[env, gate])[:, None], rot)  # (P, 1, 3)
-    d = np.matmul(dirs[env], rot)  # (P, K, 3): R^T d as rows
-    hw, hh = (track.gate_half_opening_m[env, gate, i] for i in (0, 1))
-    fw, hd = track.gate_frame_width_m[env, gate], track.gate_depth_m[env, gate] / 2
-    outer = np.stack([hd, hw + fw, hh + fw], axis=-1)[:, None]  # (P, 1, 3)
-    pair, ray = np.nonzero(_slab(o, d, outer) < max_range_m)
-    bar_c, bar_h = (a[env[pair], gate[pair]] for a in track.gate_bars)  # (Q, 4, 3)
-    t_bar = _slab(o[pair] - bar_c, d[pair, ray][:, None], bar_h).min(axis=-1)
-    t = np.full(d.shape[:2], np.inf)
-    t[pair, ray] = t_bar
-    return _env_min(origin.shape[0], env, t)
-
-
-def _ray_boxes(origin, dirs, track: TrackBatch, max_range_m) -> np.ndarray:
-    """Hit distance ``(N, K)`` to the nearest obstacle box."""
-    bound = np.linalg.norm(track.box_half_m, axis=-1)
-    env, box = _in_range(track.box_center_m, bound, origin, max_range_m)
-    rot = track.box_rotation[env, box]
-    o = np.matmul((origin[env] - track.box_center_m[env, box])[:, None], rot)  # (P, 1, 3)
-    t = _slab(o, np.matmul(dirs[env], rot), track.box_half_m[env, box][:, None])
-    return _env_min(origin.shape[0], env, t)
-
-
-def _ray_poles(origin, dirs, track: TrackBatch, max_range_m) -> np.ndarray:
-    """Hit distance ``(N, K)`` to the nearest pole (side or top disk; inf if none)."""
-    flat = np.concatenate([track.pole_xy_m, np.zeros((*track.pole_xy_m.shape[:2], 1))], -1)
-    env, pole = _in_range(flat, track.pole_radius_m, origin * [1.0, 1.0, 0.0], max_range_m)
-    rel = (origin[env, :2] - track.pole_xy_m[env, pole])[:, None]  # (P, 1, 2)
-    dxy = dirs[env, :, :2]  # (P, K, 2)
-    rad, top = track.pole_radius_m[env, pole][:, None], -track.pole_height_m[env, pole][:, None]
-    a = (dxy * dxy).sum(-1)
-    b = 2.0 * (rel * dxy).sum(-1)
-    c = (rel * rel).sum(-1) - rad**2
-    disc = b * b - 4.0 * a * c
-    root = np.sqrt(np.maximum(disc, 0.0))
-    t_side = np.where(c <= 0.0, 0.0, (-b - root) / (2.0 * np.maximum(a, _TINY)))
-    z0, dz = origin[env, 2][:, None], dirs[env, :, 2]
-    z_side = z0 + t_side * dz
-    side_ok = (disc >= 0.0) & (t_side >= 0.0) & (z_side >= top) & (z_side <= 0.0)
-    side_ok &= (a > _TINY) | (c <= 0.0)
-    t_top = (top - z0) / _safe(dz)
-    at_top = rel + t_top[..., None] * dxy
-    top_ok = (t_top >= 0.0) & ((at_top * at_top).sum(-1) <= rad**2)
-    t = np.minimum(np.where(side_ok, t_side, np.inf), np.where(top_ok, t_top, np.inf))
-    return _env_min(origin.shape[0], env, t)
 
 
 def fibonacci_directions(k: int) -> np.ndarray:
@@ -134,17 +48,26 @@ def range_sensor(
         directions_body: ``(K, 3)`` ray directions in the body frame (normalized here).
         max_range_m: distances are clipped to this.
     """
-    origin = np.asarray(position_m, dtype=np.float64)
+    from quadgym.geometry import nearby  # compiled on first use (numba)
+
+    origin = np.ascontiguousarray(position_m, dtype=np.float64)
     k_dirs = np.asarray(directions_body, dtype=np.float64)
-    k_dirs = k_dirs / np.linalg.norm(k_dirs, axis=-1, keepdims=True)
-    dirs = np.einsum("nij,kj->nki", rotation_body, k_dirs)  # world directions (N, K, 3)
-    dz = dirs[..., 2]
-    ground = np.where(dz > _TINY, -origin[:, None, 2] / _safe(dz), np.inf)
-    ground = np.where(origin[:, None, 2] >= 0.0, 0.0, ground)
-    t = ground
-    for solids in (_ray_bars, _ray_boxes, _ray_poles):
-        t = np.minimum(t, solids(origin, dirs, track, max_range_m))
-    return np.minimum(t, max_range_m)
+    k_dirs = np.ascontiguousarray(k_dirs / np.linalg.norm(k_dirs, axis=-1, keepdims=True))
+    center, half, rot = track.box_columns
+    return nearby.ray_distances(
+        track.gate_table,
+        track.gate_bound_m,
+        track.num_gates,
+        track.pole_columns,
+        center,
+        half,
+        rot,
+        track.box_bound_m,
+        origin,
+        np.ascontiguousarray(rotation_body, dtype=np.float64),
+        k_dirs,
+        float(max_range_m),
+    )
 
 
 def rotation_entries(rotation_body) -> np.ndarray:

@@ -38,15 +38,11 @@ SLACK = 1e-9  # m: the env ball grows by this over rounding
 ROUNDING_M = 1e-9  # the grid bound is lowered by this over the rounding of |q - node|
 
 # gate-table rows (quadgym.geometry.batch.GATE_TABLE)
-_CX, _HW, _HH, _BHX, _FHY = (
-    GT["cx"],
-    GT["half_width"],
-    GT["half_height"],
-    GT["bar_hx"],
-    GT["flat_hy"],
-)
-_TOP, _BOT, _LEFT, _RIGHT = GT["top_z"], GT["bottom_z"], GT["left_y"], GT["right_y"]
-_FHZ, _SHY, _SHZ = GT["flat_hz"], GT["side_hy"], GT["side_hz"]
+R00, CX, HALF_W, HALF_H = GT["r00"], GT["cx"], GT["half_width"], GT["half_height"]
+BAR_HX = GT["bar_hx"]
+FLAT_HY, OUTER_HZ, FLAT_HZ = GT["flat_hy"], GT["outer_hz"], GT["flat_hz"]
+SIDE_HY, SIDE_HZ = GT["side_hy"], GT["side_hz"]
+TOP, BOTTOM, LEFT, RIGHT = GT["top_z"], GT["bottom_z"], GT["left_y"], GT["right_y"]
 
 
 @njit(cache=True, inline="always")
@@ -133,29 +129,41 @@ def _far_from_grid(stack, e, reach, g_origin, g_spacing, g_shape, g_dist, g_slac
 
 
 @njit(cache=True, inline="always")
-def _local(t, col, x, y, z):
-    """A world point in the gate frame of gate-table column ``col``: R^T (p - c)."""
-    ux, uy, uz = x - t[_CX, col], y - t[_CX + 1, col], z - t[_CX + 2, col]
+def gate_vector(t, col, vx, vy, vz):
+    """A world vector in the gate frame of gate-table column ``col``: R^T v."""
     return (
-        t[0, col] * ux + t[1, col] * uy + t[2, col] * uz,
-        t[3, col] * ux + t[4, col] * uy + t[5, col] * uz,
-        t[6, col] * ux + t[7, col] * uy + t[8, col] * uz,
+        t[0, col] * vx + t[1, col] * vy + t[2, col] * vz,
+        t[3, col] * vx + t[4, col] * vy + t[5, col] * vz,
+        t[6, col] * vx + t[7, col] * vy + t[8, col] * vz,
     )
+
+
+@njit(cache=True, inline="always")
+def gate_point(t, col, x, y, z):
+    """A world point in the gate frame of gate-table column ``col``: R^T (p - c)."""
+    return gate_vector(t, col, x - t[CX, col], y - t[CX + 1, col], z - t[CX + 2, col])
+
+
+@njit(cache=True, inline="always")
+def bar(t, col, b):
+    """Bar ``b`` (top, bottom, left, right) of gate ``col``: its centre's (y, z) in the gate
+    frame and its half extents (x, y, z)."""
+    cy = t[LEFT, col] if b == 2 else (t[RIGHT, col] if b == 3 else 0.0)
+    cz = t[TOP, col] if b == 0 else (t[BOTTOM, col] if b == 1 else 0.0)
+    hy = t[FLAT_HY, col] if b < 2 else t[SIDE_HY, col]
+    hz = t[FLAT_HZ, col] if b < 2 else t[SIDE_HZ, col]
+    return cy, cz, t[BAR_HX, col], hy, hz
 
 
 @njit(cache=True)
 def _gate_candidates(t, col, seg, length, reach, kinds, params, ends, k):
     """Append gate ``col``'s 4 bars (top, bottom, left, right) as candidates of segment
     ``seg`` (world x0 y0 z0 x1 y1 z1, ``length``) whose sphere may be within reach."""
-    x0, y0, z0 = _local(t, col, seg[0], seg[1], seg[2])
-    x1, y1, z1 = _local(t, col, seg[3], seg[4], seg[5])
+    x0, y0, z0 = gate_point(t, col, seg[0], seg[1], seg[2])
+    x1, y1, z1 = gate_point(t, col, seg[3], seg[4], seg[5])
     mx, my, mz = 0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.5 * (z0 + z1)
     for b in range(4):
-        cy = t[_LEFT, col] if b == 2 else (t[_RIGHT, col] if b == 3 else 0.0)
-        cz = t[_TOP, col] if b == 0 else (t[_BOT, col] if b == 1 else 0.0)
-        hy = t[_FHY, col] if b < 2 else t[_SHY, col]
-        hz = t[_FHZ, col] if b < 2 else t[_SHZ, col]
-        hx = t[_BHX, col]
+        cy, cz, hx, hy, hz = bar(t, col, b)
         if _box(mx, my - cy, mz - cz, hx, hy, hz) - 0.5 * length > reach:
             continue
         kinds[k] = GATE_FRAME
@@ -260,7 +268,7 @@ def segment_minima(
             k = 0
             for g in range(num_gates):
                 col = e * num_gates + g
-                cx, cy, cz = table[_CX, col], table[_CX + 1, col], table[_CX + 2, col]
+                cx, cy, cz = table[CX, col], table[CX + 1, col], table[CX + 2, col]
                 far = math.sqrt((mx - cx) ** 2 + (my - cy) ** 2 + (mz - cz) ** 2)
                 if far - 0.5 * length - gate_bound[e, g] <= reach[e]:
                     k = _gate_candidates(table, col, seg, length, reach[e], kinds, params, ends, k)
@@ -296,15 +304,15 @@ def first_passes(stack, table, num_gates, counter, radius):
     for e in range(n):
         for s in range(steps):
             col = e * num_gates + counter[e] % num_gates
-            x0, y0, z0 = _local(table, col, stack[s, e, 0], stack[s, e, 1], stack[s, e, 2])
-            x1, y1, z1 = _local(
+            x0, y0, z0 = gate_point(table, col, stack[s, e, 0], stack[s, e, 1], stack[s, e, 2])
+            x1, y1, z1 = gate_point(
                 table, col, stack[s + 1, e, 0], stack[s + 1, e, 1], stack[s + 1, e, 2]
             )
             if not (x0 < 0.0 and x1 >= 0.0):
                 continue
             f = -x0 / (x1 - x0)
             y, z = y0 + f * (y1 - y0), z0 + f * (z1 - z0)
-            if abs(y) <= table[_HW, col] - radius and abs(z) <= table[_HH, col] - radius:
+            if abs(y) <= table[HALF_W, col] - radius and abs(z) <= table[HALF_H, col] - radius:
                 counter[e] += 1
                 count[e] += 1
                 if first[e] < 0:
