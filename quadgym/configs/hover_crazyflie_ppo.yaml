@@ -5,9 +5,11 @@
 # benchmarks/bench_train_crazyflie.py measures the wall time to >= 95 % success with a median
 # final error <= 2 cm over seeds 0-4. Sections as in hover_ppo.yaml. The PPO values and the
 # integral's radius are the best of the two rounds of configs/sweeps/crazyflie_fast.yaml (40
-# and 30 trials, seed 0); over seeds 0-4 all five reach the target in 30.9-34.4 s, median
-# 32.7 s, where the reference workload prints 0.89-0.91 s (the 18 s target is not met), and
-# the values before the search reached it on 2 of 5 within 75 s (docs/results.md).
+# and 30 trials, seed 0). Rollouts come from a second process while the previous one trains
+# (train.async_collection): over seeds 0-4 all five reach the target in 18.9-24.9 s, median
+# 22.1 s, where the reference workload prints 0.90-0.94 s (the 18 s target is not met;
+# collected in process, 30.9-34.4 s, median 32.7 s), and the values before the search
+# reached it on 2 of 5 within 75 s (docs/results.md).
 env:
   task: hover
   vehicle: crazyflie2
@@ -86,4 +88,7 @@ train:
   eval_episodes: 100
   checkpoint_freq: 1000000
   torch_threads: 1
+  # the envs step on the second core while PPO updates on the first, each rollout collected
+  # by the policy one update behind (quadgym/training/rollouts.py): 1.6x the steps/s
+  async_collection: true
   run_root: runs

@@ -33,6 +33,7 @@ RESUMABLE = (
     "train.normalize_reward",
     "train.torch_threads",
     "train.update_threads",
+    "train.async_collection",
     "train.device",
     "train.progress_bar",
     "train.tensorboard",

@@ -122,6 +122,7 @@ class _Run:
     best: dict[str, Any] | None = None
     steps0: int = 0  # model.num_timesteps when this segment's learn started
     stopped_early: int | None = None  # timesteps at which on_eval asked to stop
+    collector: Any = None  # the rollout collector process (train.async_collection) or None
     exit_after_save: bool = False  # on_eval raised SystemExit: re-raised once saved
 
     @property
@@ -135,8 +136,10 @@ class _Run:
         return float(self.prev.get("wall_time_s") or 0.0)
 
     def close(self) -> None:
-        """Release the lock and close the envs."""
+        """Release the lock, end the collector and close the envs."""
         self.lock.release()
+        if self.collector is not None:
+            self.collector.close()
         self.train_env.close()
         self.eval_env.close()
 
@@ -171,7 +174,7 @@ def train(
     torch.set_num_threads(cfg.train.torch_threads)
     segment.check_resources(cfg)
     with StopSignals(log) as signals:
-        run = _set_up(cfg, run_dir, resume, log, allow_missing_vecnormalize)
+        run = _set_up(cfg, run_dir, resume, log, allow_missing_vecnormalize, _collector(cfg))
         try:
             signals.phase = "learn"
             eval_cb = _learn(cfg, run, t0, signals, log, extra_callbacks, on_eval, progress_bar)
@@ -188,26 +191,39 @@ def train(
     return TrainResult(run.dir, summary, run.model, summary["evaluations"])
 
 
-def _set_up(cfg: TrainConfig, run_dir, resume: bool, log, allow_missing_vn: bool) -> _Run:
-    """Envs, lock, resume point, model; then config.yaml (nothing but run.lock before it)."""
+def _collector(cfg: TrainConfig):
+    """With ``train.async_collection``, the collector process, started first so that its
+    imports and envs overlap the set-up here (:mod:`quadgym.training.rollouts`)."""
+    if not cfg.train.async_collection:
+        return None
+    from quadgym.training.rollouts import Collector
+
+    return Collector(cfg)
+
+
+def _set_up(cfg: TrainConfig, run_dir, resume: bool, log, allow_missing_vn: bool, collector):
+    """Envs, lock, resume point, model; then config.yaml (nothing but run.lock before it).
+    ``collector`` (or None) belongs to the run from here on (closed with it)."""
     from quadgym.evaluation.rollout import make_env
 
     t = cfg.train
-    if run_dir is None and resume:
-        raise ValueError("resume needs the run directory")
-    check_writable(t.run_root if run_dir is None else run_dir, "run directory")
-    # Set-up errors (a bad vehicle, ...) happen here, before the directory is touched.
-    train_env = make_vec_env(cfg, t.num_envs, t.seed)
-    eval_env = make_env(cfg.eval_env, t.eval_episodes, vehicle=cfg.vehicle)
+    train_env = eval_env = None
     try:
+        if run_dir is None and resume:
+            raise ValueError("resume needs the run directory")
+        check_writable(t.run_root if run_dir is None else run_dir, "run directory")
+        # Set-up errors (a bad vehicle, ...) happen here, before the directory is touched.
+        train_env = make_vec_env(cfg, t.num_envs, t.seed)
+        eval_env = make_env(cfg.eval_env, t.eval_episodes, vehicle=cfg.vehicle)
         # a bad source fails before the run dir (a resume loads it only if it starts anew)
         warm = None if resume else _warm_start(cfg, train_env)
         run_dir, lock = _open_run_dir(cfg, run_dir, resume)
     except BaseException:
-        train_env.close()
-        eval_env.close()
+        for env in (train_env, eval_env, collector):
+            if env is not None:
+                env.close()
         raise
-    run = _Run(run_dir, lock, train_env, eval_env)
+    run = _Run(run_dir, lock, train_env, eval_env, collector=collector)
     try:
         run.point = find_resume_point(run_dir) if resume else None
         for path, why in run.point.skipped if run.point else ():
@@ -294,6 +310,8 @@ def _learn(cfg, run: _Run, t0: float, signals, log, extra_callbacks, on_eval, pr
         callbacks.append(cb.UpdateThreads(t.torch_threads, t.update_threads))
     callbacks.extend(extra_callbacks)
     run.steps0 = run.model.num_timesteps
+    if run.collector is not None:
+        run.model.collector = run.collector
     segment.say_rounding(t.total_timesteps, run.start, cfg.ppo.n_steps * t.num_envs)
     if t.total_timesteps <= run.start:
         log(f"{run.dir}: already at {run.start} >= total_timesteps {t.total_timesteps}")
@@ -311,6 +329,9 @@ def _learn(cfg, run: _Run, t0: float, signals, log, extra_callbacks, on_eval, pr
     except SystemExit:  # raised by on_eval: Ray Tune ending a trial (ASHA) at its report
         run.exit_after_save = True
         run.stopped_early = int(run.model.num_timesteps)
+    finally:
+        if run.collector is not None:  # its core is free for the final evaluation
+            run.collector.close()
     return eval_cb
 
 

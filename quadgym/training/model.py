@@ -12,12 +12,22 @@ from quadgym.training.settings import TrainConfig, TrainSettings
 from quadgym.training.warmstart import WarmStart, apply_warm_start
 
 
-def new_model(cfg: TrainConfig, train_env, run_dir: Path, warm: WarmStart | None, log):
-    """A fresh PPO on ``train_env``; with ``warm`` its policy and statistics from the source."""
+def algorithm(cfg: TrainConfig):
+    """SB3's PPO, or :class:`~quadgym.training.rollouts.AsyncPPO` with
+    ``train.async_collection`` (the same update on rollouts from a second process)."""
+    if cfg.train.async_collection:
+        from quadgym.training.rollouts import AsyncPPO
+
+        return AsyncPPO
     from stable_baselines3 import PPO
 
+    return PPO
+
+
+def new_model(cfg: TrainConfig, train_env, run_dir: Path, warm: WarmStart | None, log):
+    """A fresh PPO on ``train_env``; with ``warm`` its policy and statistics from the source."""
     t = cfg.train
-    model = PPO(
+    model = algorithm(cfg)(
         env=train_env,
         tensorboard_log=str(run_dir / "tb") if t.tensorboard else None,
         seed=t.seed,
@@ -33,8 +43,6 @@ def new_model(cfg: TrainConfig, train_env, run_dir: Path, warm: WarmStart | None
 
 def load_model(cfg: TrainConfig, point, train_env, run_dir: Path, allow_missing_vecnormalize):
     """PPO.load the resume point on ``train_env`` (its VecNormalize statistics restored)."""
-    from stable_baselines3 import PPO
-
     t = cfg.train
     if point.vecnormalize is not None:
         loaded = load_vecnormalize(point.vecnormalize, train_env.venv)
@@ -49,7 +57,7 @@ def load_model(cfg: TrainConfig, point, train_env, run_dir: Path, allow_missing_
         )
     train_env.seed(t.seed + point.timesteps)  # fresh episodes, still reproducible
     try:
-        return PPO.load(
+        return algorithm(cfg).load(
             str(point.model),
             env=train_env,
             device=t.device,

@@ -158,6 +158,9 @@ class TrainSettings:
     tensorboard: bool = True
     verbose: int = 0
     init_from: str | None = None  # a run dir or .zip whose policy starts this run (warmstart.py)
+    # true: each rollout collected in a second process, one update behind, while the previous
+    # one trains (quadgym/training/rollouts.py); uses a second core
+    async_collection: bool = False
 
     def __post_init__(self) -> None:
         check(self.num_envs >= 1, "train.num_envs", "an integer >= 1", self.num_envs)
@@ -238,6 +241,12 @@ class TrainConfig:
             f"a divisor of ppo.n_steps * train.num_envs = {self.ppo.n_steps} * "
             f"{self.train.num_envs} = {rollout}",
             self.ppo.batch_size,
+        )
+        check(
+            not (self.train.async_collection and self.curriculum),
+            "train.async_collection",
+            "false with a curriculum (the collector's envs keep the first stage's task)",
+            self.train.async_collection,
         )
 
 
