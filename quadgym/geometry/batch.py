@@ -173,6 +173,20 @@ class TrackBatch:
             np.ascontiguousarray(rot.transpose(2, 3, 1, 0)),
         )
 
+    @property
+    def solids(self) -> tuple:
+        """What the compiled loops (:mod:`.sweep`, :mod:`.nearby`) read of the solids:
+        ``(gate_table, gate_bound_m, G, pole_columns, *box_columns, box_bound_m)``."""
+        g = self.num_gates
+        return (
+            self.gate_table,
+            self.gate_bound_m,
+            g,
+            self.pole_columns,
+            *self.box_columns,
+            self.box_bound_m,
+        )
+
     @cached_property
     def gate_table(self) -> np.ndarray:
         """``(GATE_ROWS, N G)``: per gate (column ``env * G + gate``, env-major) what a gate

@@ -75,17 +75,9 @@ def contacts(
         if grid is None
         else (grid.origin_m, grid.spacing_m, np.asarray(grid.shape), grid.distance_m, grid.slack_m)
     )
-    center, half, rot = track.box_columns
     best, best_kind = sweep.segment_minima(
         np.ascontiguousarray(stack),
-        track.gate_table,
-        track.gate_bound_m,
-        track.num_gates,
-        track.pole_columns,
-        center,
-        half,
-        rot,
-        track.box_bound_m,
+        track.solids,
         np.ascontiguousarray(reach, dtype=np.float64),
         float(radius_m),
         bool(exact_clearance),

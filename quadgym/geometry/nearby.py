@@ -184,14 +184,7 @@ def _ray_pole(rx, ry, z0, dx, dy, dz, radius, height):
 
 @njit(cache=True)
 def ray_distances(
-    table,
-    gate_bound,
-    num_gates,
-    poles,
-    box_center,
-    box_half,
-    box_rot,
-    box_bound,
+    solids,
     origin,
     rotation,
     directions,
@@ -200,7 +193,9 @@ def ray_distances(
     """``(N, K)``: along K unit body-frame ``directions`` ``(K, 3)`` from ``origin``
     ``(N, 3)`` (body-to-world ``rotation`` ``(N, 3, 3)``), the distance to the first solid
     (gate bars, boxes, poles, the ground), clipped to ``max_range``. A solid is tested only
-    if its bounding sphere (a pole: its axis) starts within range."""
+    if its bounding sphere (a pole: its axis) starts within range; ``solids``
+    :attr:`TrackBatch.solids`."""
+    table, gate_bound, num_gates, poles, box_center, box_half, box_rot, box_bound = solids
     n, k = origin.shape[0], directions.shape[0]
     out = np.empty((n, k))
     near_g = np.empty(num_gates, dtype=np.int64)

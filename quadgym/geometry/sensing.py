@@ -53,16 +53,8 @@ def range_sensor(
     origin = np.ascontiguousarray(position_m, dtype=np.float64)
     k_dirs = np.asarray(directions_body, dtype=np.float64)
     k_dirs = np.ascontiguousarray(k_dirs / np.linalg.norm(k_dirs, axis=-1, keepdims=True))
-    center, half, rot = track.box_columns
     return nearby.ray_distances(
-        track.gate_table,
-        track.gate_bound_m,
-        track.num_gates,
-        track.pole_columns,
-        center,
-        half,
-        rot,
-        track.box_bound_m,
+        track.solids,
         origin,
         np.ascontiguousarray(rotation_body, dtype=np.float64),
         k_dirs,

@@ -220,14 +220,7 @@ def _settle(length, kinds, params, ends, k, best, radius, exact, d):
 @njit(cache=True)
 def segment_minima(
     stack,
-    table,
-    gate_bound,
-    num_gates,
-    poles,
-    box_center,
-    box_half,
-    box_rot,
-    box_bound,
+    solids,
     reach,
     radius,
     exact,
@@ -239,9 +232,9 @@ def segment_minima(
     g_slack,
 ):
     """``(best (S, N), kind (S, N))`` of substep positions ``stack`` ``(S + 1, N, 3)``
-    (module docstring); ``table`` the gate table ``(rows, N G)``, ``poles`` ``(4, P, N)``,
-    the boxes as :attr:`TrackBatch.box_columns`; ``reach`` ``(N,)``; ``grid`` whether the
-    ``g_*`` clearance grid may skip envs."""
+    (module docstring); ``solids`` :attr:`TrackBatch.solids`; ``reach`` ``(N,)``; ``grid``
+    whether the ``g_*`` clearance grid may skip envs."""
+    table, gate_bound, num_gates, poles, box_center, box_half, box_rot, box_bound = solids
     steps, n = stack.shape[0] - 1, stack.shape[1]
     num_poles, num_boxes = poles.shape[1], box_center.shape[1]
     best = np.empty((steps, n))

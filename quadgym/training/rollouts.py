@@ -42,7 +42,7 @@ BUFFER_FIELDS = (
 
 
 def _stats(vecnorm) -> dict[str, Any]:
-    """The running statistics of a ``VecNormalize`` (None without one)."""
+    """The running statistics of a ``VecNormalize`` (empty without one)."""
     if vecnorm is None:
         return {}
     return {"obs_rms": vecnorm.obs_rms, "ret_rms": vecnorm.ret_rms}
@@ -77,13 +77,13 @@ def _collector(cfg, conn) -> None:
             break
         weights, stats, skip = msg
         model.policy.load_state_dict(weights)
-        if stats and vecnorm is not None:  # the run's statistics (a warm start's, a resume's)
-            _set_stats(vecnorm, stats)
-            model._last_obs = vecnorm.normalize_obs(vecnorm.get_original_obs())
         if skip:  # a resume: fresh episodes on the seed of the loaded step count
             env.seed(t.seed + skip)
             model._last_obs = env.reset()
             model._last_episode_starts = np.ones((env.num_envs,), dtype=bool)
+        if stats and vecnorm is not None:  # the run's statistics (a warm start's, a resume's)
+            _set_stats(vecnorm, stats)  # they hold the main process's reset of the same envs
+            model._last_obs = vecnorm.normalize_obs(vecnorm.get_original_obs())
         model.ep_info_buffer.clear()
         model.collect_rollouts(env, callback, model.rollout_buffer, model.n_steps)
         buf = model.rollout_buffer

@@ -1,6 +1,7 @@
 # The search for the fastest Crazyflie hover (configs/hover_crazyflie_ppo.yaml, the L2F-style
 # randomization kept): as hover_fast.yaml (Optuna samples, ASHA stops the trials that lag),
-# one trial at a time (one core; the other stays free), with the 100 Hz vehicle's own axes:
+# one trial at a time (it takes both cores: the config collects its rollouts in a second
+# process), with the 100 Hz vehicle's own axes:
 # gamma 0.98 is a 0.5 s horizon there; the rotor noise that flips a Crazyflie is ~4x smaller
 # than the iron drone's (the config's log_std_init comment); the error integral's radius is
 # the observation's Crazyflie term. A trial's length is the config's 3.0M steps, so the
