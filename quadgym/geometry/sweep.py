@@ -218,6 +218,35 @@ def _settle(length, kinds, params, ends, k, best, radius, exact, d):
 
 
 @njit(cache=True)
+def _candidates(solids, e, seg, length, reach, kinds, params, ends):
+    """Gather env ``e``'s solids whose bound at the midpoint of ``seg`` (x0 y0 z0 x1 y1 z1,
+    ``length``) minus half its length is within ``reach``: their kinds, the parameters of
+    their distance and the segment's ends in their frame. Returns how many."""
+    table, gate_bound, num_gates, poles, box_center, box_half, box_rot, box_bound = solids
+    mx, my, mz = 0.5 * (seg[0] + seg[3]), 0.5 * (seg[1] + seg[4]), 0.5 * (seg[2] + seg[5])
+    k = 0
+    for g in range(num_gates):
+        col = e * num_gates + g
+        cx, cy, cz = table[CX, col], table[CX + 1, col], table[CX + 2, col]
+        far = math.sqrt((mx - cx) ** 2 + (my - cy) ** 2 + (mz - cz) ** 2)
+        if far - 0.5 * length - gate_bound[e, g] <= reach:
+            k = _gate_candidates(table, col, seg, length, reach, kinds, params, ends, k)
+    for j in range(box_center.shape[1]):
+        c = box_center[:, j, e]
+        far = math.sqrt((mx - c[0]) ** 2 + (my - c[1]) ** 2 + (mz - c[2]) ** 2)
+        if far - 0.5 * length - box_bound[e, j] <= reach:
+            k = _box_candidate(box_center, box_half, box_rot, j, e, seg, kinds, params, ends, k)
+    for j in range(poles.shape[1]):
+        px, py, pr, ph = poles[0, j, e], poles[1, j, e], poles[2, j, e], poles[3, j, e]
+        if _pole(mx - px, my - py, mz, pr, ph) - 0.5 * length <= reach:
+            kinds[k] = POLE
+            params[k, 0], params[k, 1], params[k, 2], params[k, 3] = px, py, pr, ph
+            ends[k] = seg
+            k += 1
+    return k
+
+
+@njit(cache=True)
 def segment_minima(
     stack,
     solids,
@@ -234,7 +263,7 @@ def segment_minima(
     """``(best (S, N), kind (S, N))`` of substep positions ``stack`` ``(S + 1, N, 3)``
     (module docstring); ``solids`` :attr:`TrackBatch.solids`; ``reach`` ``(N,)``; ``grid``
     whether the ``g_*`` clearance grid may skip envs."""
-    table, gate_bound, num_gates, poles, box_center, box_half, box_rot, box_bound = solids
+    num_gates, poles, box_center = solids[2], solids[3], solids[4]
     steps, n = stack.shape[0] - 1, stack.shape[1]
     num_poles, num_boxes = poles.shape[1], box_center.shape[1]
     best = np.empty((steps, n))
@@ -257,28 +286,7 @@ def segment_minima(
             length = math.sqrt(
                 (seg[3] - seg[0]) ** 2 + (seg[4] - seg[1]) ** 2 + (seg[5] - seg[2]) ** 2
             )
-            mx, my, mz = 0.5 * (seg[0] + seg[3]), 0.5 * (seg[1] + seg[4]), 0.5 * (seg[2] + seg[5])
-            k = 0
-            for g in range(num_gates):
-                col = e * num_gates + g
-                cx, cy, cz = table[CX, col], table[CX + 1, col], table[CX + 2, col]
-                far = math.sqrt((mx - cx) ** 2 + (my - cy) ** 2 + (mz - cz) ** 2)
-                if far - 0.5 * length - gate_bound[e, g] <= reach[e]:
-                    k = _gate_candidates(table, col, seg, length, reach[e], kinds, params, ends, k)
-            for j in range(num_boxes):
-                c = box_center[:, j, e]
-                far = math.sqrt((mx - c[0]) ** 2 + (my - c[1]) ** 2 + (mz - c[2]) ** 2)
-                if far - 0.5 * length - box_bound[e, j] <= reach[e]:
-                    k = _box_candidate(
-                        box_center, box_half, box_rot, j, e, seg, kinds, params, ends, k
-                    )
-            for j in range(num_poles):
-                px, py, pr, ph = poles[0, j, e], poles[1, j, e], poles[2, j, e], poles[3, j, e]
-                if _pole(mx - px, my - py, mz, pr, ph) - 0.5 * length <= reach[e]:
-                    kinds[k] = POLE
-                    params[k, 0], params[k, 1], params[k, 2], params[k, 3] = px, py, pr, ph
-                    ends[k] = seg
-                    k += 1
+            k = _candidates(solids, e, seg, length, reach[e], kinds, params, ends)
             best[s, e], kind[s, e] = _settle(
                 length, kinds, params, ends, k, best[s, e], radius, exact, end_d
             )
