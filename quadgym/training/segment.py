@@ -38,8 +38,10 @@ def check_resources(cfg: TrainConfig) -> None:
     obs_dim = int(probe.single_observation_space.shape[0])
     probe.close()
     samples = cfg.ppo.n_steps * cfg.train.num_envs
-    # SB3's rollout buffer: observations, actions and 6 scalars per sample, float32
-    need = samples * 4 * (obs_dim + 4 + 6) + cfg.train.num_envs * 4096
+    # SB3's rollout buffer: observations, actions and 6 scalars per sample, float32; with
+    # train.async_collection the collector's buffer, one in transit and its envs besides
+    buffers, envs = (3, 2) if cfg.train.async_collection else (1, 1)
+    need = buffers * samples * 4 * (obs_dim + 4 + 6) + envs * cfg.train.num_envs * 4096
     have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     if need > have:
         raise ConfigError(
