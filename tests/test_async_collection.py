@@ -4,6 +4,11 @@ processes; tiny configs)."""
 from __future__ import annotations
 
 import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -122,3 +127,47 @@ def test_async_collection_with_a_curriculum_is_refused():
         build_train_config(
             {"env": {}, "train": {"async_collection": True}, "curriculum": curriculum}
         )
+
+
+def children(pid: int) -> list[int]:
+    """The live child processes of ``pid`` (Linux /proc)."""
+    out = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        out += [int(c) for c in (task / "children").read_text().split()]
+    return out
+
+
+def alive(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(") ")[1][0] not in "ZX"
+    except FileNotFoundError:
+        return False
+
+
+def test_the_collector_ends_with_a_killed_run_and_writes_nothing_to_tmp(tmp_path):
+    """SIGKILL of the main process (no chance to stop it) ends the collector too, and neither
+    process leaves SB3's logger folder in $TMPDIR."""
+    temp, run = tmp_path / "tmp", tmp_path / "run"
+    temp.mkdir()
+    sets = [f"{k}={json.dumps(v)}" for k, v in SETS.items()]
+    cmd = [sys.executable, "-m", "quadgym", "train", "--set", *sets, "train.eval_freq=256"]
+    env = {k: v for k, v in os.environ.items() if k != "SB3_LOGDIR"} | {"TMPDIR": str(temp)}
+    proc = subprocess.Popen(
+        [*cmd, "train.async_collection=true", "--total-timesteps=1e7", f"--run-dir={run}"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+    deadline = time.monotonic() + 120
+    while not (run / "evaluations.json").exists():  # training, the collector running
+        assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+        time.sleep(0.05)
+    (collector,) = children(proc.pid)
+    proc.kill()
+    proc.communicate(timeout=30)  # the collector held no copy of the output pipes open
+    deadline = time.monotonic() + 30
+    while alive(collector):
+        assert time.monotonic() < deadline, "the collector outlived its run"
+        time.sleep(0.05)
+    assert list(temp.iterdir()) == []

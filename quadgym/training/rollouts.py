@@ -53,13 +53,24 @@ def _set_stats(vecnorm, stats: dict[str, Any]) -> None:
         vecnorm.obs_rms, vecnorm.ret_rms = stats["obs_rms"], stats["ret_rms"]
 
 
-def _collector(cfg, conn) -> None:
+def _collector(cfg, conn, main_end) -> None:
     """The collector process: the training envs and a PPO of the same config; each request
-    (policy weights, statistics or None) is answered with one rollout."""
+    (policy weights, statistics or None) is answered with one rollout. It ends when the main
+    process asks or is gone (its end of the pipe closed: a SIGKILL)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the main process stops and saves
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    main_end.close()  # a forked child holds it too: the pipe must close when the main ends
+    try:
+        _serve(cfg, conn)
+    except (EOFError, BrokenPipeError, ConnectionResetError):
+        pass
+
+
+def _serve(cfg, conn) -> None:
+    """:func:`_collector`'s loop."""
     import torch
     from stable_baselines3.common.callbacks import CallbackList
+    from stable_baselines3.common.logger import Logger
 
     from quadgym.training.loop import make_vec_env
 
@@ -67,6 +78,7 @@ def _collector(cfg, conn) -> None:
     t = cfg.train
     env = make_vec_env(cfg, t.num_envs, t.seed)
     model = PPO(env=env, seed=t.seed, device=t.device, verbose=0, **cfg.ppo.to_sb3())
+    model.set_logger(Logger(folder=None, output_formats=[]))  # SB3's own: a $TMPDIR folder
     callback = CallbackList([])
     model._setup_learn(1, callback)  # resets the envs: the first observations
     callback.init_callback(model)
@@ -76,7 +88,7 @@ def _collector(cfg, conn) -> None:
         if msg is None:
             break
         weights, stats, skip = msg
-        model.policy.load_state_dict(weights)
+        model.policy.load_state_dict({k: torch.from_numpy(v) for k, v in weights.items()})
         if skip:  # a resume: fresh episodes on the seed of the loaded step count
             env.seed(t.seed + skip)
             model._last_obs = env.reset()
@@ -110,7 +122,7 @@ class Collector:
         fork = sys.platform.startswith("linux") and threading.active_count() == 1
         ctx = mp.get_context("fork" if fork else "spawn")
         self._conn, child = ctx.Pipe()
-        self._process = ctx.Process(target=_collector, args=(cfg, child), daemon=True)
+        self._process = ctx.Process(target=_collector, args=(cfg, child, self._conn), daemon=True)
         self._process.start()
         child.close()
         self._pending, self._first = False, True
@@ -119,7 +131,9 @@ class Collector:
         """Ask for the next rollout with ``model``'s policy and statistics of now (the first
         request also hands over the statistics and, on a resume, the step count to reseed
         the envs with)."""
-        weights = {k: v.detach().cpu().clone() for k, v in model.policy.state_dict().items()}
+        # as NumPy arrays: torch tensors would travel as shared memory and passed descriptors
+        # (a socket in $TMPDIR), arrays are plain bytes
+        weights = {k: v.detach().cpu().numpy().copy() for k, v in model.policy.state_dict().items()}
         stats = _stats(model.get_vec_normalize_env()) if self._first else {}
         skip = model.num_timesteps if self._first else 0
         self._conn.send((weights, stats, skip))
