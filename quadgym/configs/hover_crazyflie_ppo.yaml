@@ -6,8 +6,8 @@
 # final error <= 2 cm over seeds 0-4. Sections as in hover_ppo.yaml. The PPO values and the
 # integral's radius are the best of the two rounds of configs/sweeps/crazyflie_fast.yaml (40
 # and 30 trials, seed 0). Rollouts come from a second process while the previous one trains
-# (train.async_collection): over seeds 0-4 all five reach the target in 18.9-24.9 s, median
-# 22.1 s, where the reference workload prints 0.90-0.94 s (the 18 s target is not met;
+# (train.async_collection): over seeds 0-4 all five reach the target in 18.5-26.7 s, median
+# 22.2 s, where the reference workload prints 0.91-0.97 s (the 18 s target is not met;
 # collected in process, 30.9-34.4 s, median 32.7 s), and the values before the search
 # reached it on 2 of 5 within 75 s (docs/results.md).
 env:
