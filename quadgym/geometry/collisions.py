@@ -70,11 +70,7 @@ def contacts(
     stack = as_substeps(positions, next_positions)
     n = stack.shape[1]
     reach = radius_m + np.maximum(np.broadcast_to(max_clearance_m, (n,)), 0.0)
-    g = (
-        _NO_GRID
-        if grid is None
-        else (grid.origin_m, grid.spacing_m, np.asarray(grid.shape), grid.distance_m, grid.slack_m)
-    )
+    g = _NO_GRID if grid is None else grid.arrays
     best, best_kind = sweep.segment_minima(
         np.ascontiguousarray(stack),
         track.solids,

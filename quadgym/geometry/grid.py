@@ -41,16 +41,19 @@ class ClearanceGrid:
 
     def lower_bound(self, points_m: np.ndarray) -> np.ndarray:
         """``(N,)`` lower bound on the smallest signed distance of points ``(N, 3)`` to the
-        solids (of every track within ``slack_m`` of the grid's)."""
-        flat = np.zeros(points_m.shape[0], dtype=np.int64)
-        dist2 = np.zeros(points_m.shape[0])
-        for axis, size in enumerate(self.shape):
-            u = (points_m[:, axis] - self.origin_m[axis]) / self.spacing_m
-            i = np.minimum(np.maximum(np.rint(u), 0.0), size - 1.0)
-            d = (u - i) * self.spacing_m
-            dist2 += d * d
-            flat = flat * size + i.astype(np.int64)
-        return self.distance_m[flat] - np.sqrt(dist2) - (self.slack_m + ROUNDING_M)
+        solids (of every track within ``slack_m`` of the grid's): the nearest node's value
+        minus the distance to it (compiled: :func:`~quadgym.geometry.sweep.grid_bound`, what
+        the contact loop reads)."""
+        from quadgym.geometry import sweep  # compiled on first use (numba)
+
+        points = np.ascontiguousarray(points_m, dtype=np.float64)
+        return sweep.grid_bounds(points, *self.arrays)
+
+    @property
+    def arrays(self) -> tuple:
+        """What the compiled loops read of the grid: origin, spacing, shape, distances, slack."""
+        shape = np.asarray(self.shape, dtype=np.int64)
+        return (self.origin_m, float(self.spacing_m), shape, self.distance_m, float(self.slack_m))
 
     def with_slack(self, slack_m: float) -> ClearanceGrid:
         """The grid for tracks whose solids lie within ``slack_m`` of this one's."""

@@ -14,7 +14,17 @@ import math
 import numpy as np
 from numba import njit
 
-from quadgym.geometry.sweep import BAR_HX, CX, FLAT_HY, OUTER_HZ, R00, bar, gate_point, gate_vector
+from quadgym.geometry.sweep import (
+    BAR_HX,
+    CX,
+    FLAT_HY,
+    OUTER_HZ,
+    R00,
+    bar,
+    box_axis,
+    gate_point,
+    gate_vector,
+)
 
 _TINY = 1e-12
 
@@ -57,28 +67,21 @@ def _box_vector(center, half, rot, j, e, p, vec, row):
     """``vec[row]`` = the closest point of box ``j`` of env ``e`` to ``p`` (3,), minus ``p``:
     c + R clamp(R^T (p - c)) - p."""
     dx, dy, dz = p[0] - center[0, j, e], p[1] - center[1, j, e], p[2] - center[2, j, e]
-    q0 = min(
-        max(rot[0, 0, j, e] * dx + rot[1, 0, j, e] * dy + rot[2, 0, j, e] * dz, -half[0, j, e]),
-        half[0, j, e],
-    )
-    q1 = min(
-        max(rot[0, 1, j, e] * dx + rot[1, 1, j, e] * dy + rot[2, 1, j, e] * dz, -half[1, j, e]),
-        half[1, j, e],
-    )
-    q2 = min(
-        max(rot[0, 2, j, e] * dx + rot[1, 2, j, e] * dy + rot[2, 2, j, e] * dz, -half[2, j, e]),
-        half[2, j, e],
-    )
+    q0 = min(max(box_axis(rot, j, e, 0, dx, dy, dz), -half[0, j, e]), half[0, j, e])
+    q1 = min(max(box_axis(rot, j, e, 1, dx, dy, dz), -half[1, j, e]), half[1, j, e])
+    q2 = min(max(box_axis(rot, j, e, 2, dx, dy, dz), -half[2, j, e]), half[2, j, e])
     for i in range(3):
         turned = rot[i, 0, j, e] * q0 + rot[i, 1, j, e] * q1 + rot[i, 2, j, e] * q2
         vec[row, i] = center[i, j, e] + turned - p[i]
 
 
 @njit(cache=True)
-def obstacle_rows(poles, box_center, box_half, box_rot, pos, rot, count, max_range):
+def obstacle_rows(solids, pos, rot, count, max_range):
     """``(4 count, N)``: per slot, nearest first (ties: the lower index, poles before
     boxes), the body-frame vector to the obstacle's closest point and its distance; a slot
-    past the obstacles, or farther than ``max_range``, holds a zero vector and ``max_range``."""
+    past the obstacles, or farther than ``max_range``, holds a zero vector and ``max_range``.
+    ``solids``: :attr:`TrackBatch.solids`."""
+    poles, box_center, box_half, box_rot = solids[3], solids[4], solids[5], solids[6]
     n = pos.shape[1]
     num_poles, num_boxes = poles.shape[1], box_center.shape[1]
     m = num_poles + num_boxes
@@ -137,13 +140,10 @@ def _slab(ox, oy, oz, dx, dy, dz, hx, hy, hz):
 def _ray_box(half, rot, j, e, bx, by, bz, dx, dy, dz):
     """Hit distance of a ray from ``b`` (world, off box ``j``'s centre) along ``d`` to box
     ``j`` of env ``e``, in the box's frame (R^T b, R^T d)."""
-    lo, ld = np.empty(3), np.empty(3)
-    for i in range(3):
-        r0, r1, r2 = rot[0, i, j, e], rot[1, i, j, e], rot[2, i, j, e]
-        lo[i], ld[i] = r0 * bx + r1 * by + r2 * bz, r0 * dx + r1 * dy + r2 * dz
-    return _slab(
-        lo[0], lo[1], lo[2], ld[0], ld[1], ld[2], half[0, j, e], half[1, j, e], half[2, j, e]
-    )
+    lx, ux = box_axis(rot, j, e, 0, bx, by, bz), box_axis(rot, j, e, 0, dx, dy, dz)
+    ly, uy = box_axis(rot, j, e, 1, bx, by, bz), box_axis(rot, j, e, 1, dx, dy, dz)
+    lz, uz = box_axis(rot, j, e, 2, bx, by, bz), box_axis(rot, j, e, 2, dx, dy, dz)
+    return _slab(lx, ly, lz, ux, uy, uz, half[0, j, e], half[1, j, e], half[2, j, e])
 
 
 @njit(cache=True)

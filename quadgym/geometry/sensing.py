@@ -91,11 +91,8 @@ def nearest_obstacle_rows(
     (:func:`nearest_obstacles_body` says which and how they are padded)."""
     from quadgym.geometry import nearby  # compiled on first use (numba)
 
-    center, half, box_rot = track.box_columns
     pos = np.ascontiguousarray(position, dtype=np.float64)
-    return nearby.obstacle_rows(
-        track.pole_columns, center, half, box_rot, pos, rot, count, float(max_range_m)
-    )
+    return nearby.obstacle_rows(track.solids, pos, rot, count, float(max_range_m))
 
 
 def next_gates_body(

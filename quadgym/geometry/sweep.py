@@ -31,11 +31,11 @@ from numba import njit
 
 from quadgym.geometry.batch import GT
 from quadgym.geometry.distance import GRID_POINTS, GRID_ROUNDS
+from quadgym.geometry.grid import ROUNDING_M
 
 GATE_FRAME, POLE, BOX, GROUND = 1, 2, 3, 4  # codes into collisions.KINDS
 END_STEP = 1e-7  # fraction of a segment probed at its ends (the minimum there is exact to it)
 SLACK = 1e-9  # m: the env ball grows by this over rounding
-ROUNDING_M = 1e-9  # the grid bound is lowered by this over the rounding of |q - node|
 
 # gate-table rows (quadgym.geometry.batch.GATE_TABLE)
 R00, CX, HALF_W, HALF_H = GT["r00"], GT["cx"], GT["half_width"], GT["half_height"]
@@ -97,10 +97,34 @@ def _minimum(kind, a, q, d0, d1):
     return best
 
 
+@njit(cache=True, inline="always")
+def grid_bound(x, y, z, g_origin, g_spacing, g_shape, g_dist, g_slack):
+    """:meth:`ClearanceGrid.lower_bound` at one point: the node nearest to it (clamped to the
+    grid) minus the distance to that node, minus the slack and ``ROUNDING_M``."""
+    flat, d2 = 0, 0.0
+    for k, c in ((0, x), (1, y), (2, z)):
+        u = (c - g_origin[k]) / g_spacing
+        i = min(max(np.rint(u), 0.0), g_shape[k] - 1.0)
+        d = (u - i) * g_spacing
+        d2 += d * d
+        flat = flat * g_shape[k] + int(i)
+    return g_dist[flat] - math.sqrt(d2) - (g_slack + ROUNDING_M)
+
+
+@njit(cache=True)
+def grid_bounds(points, g_origin, g_spacing, g_shape, g_dist, g_slack):
+    """:func:`grid_bound` of each of ``points`` ``(N, 3)``."""
+    out = np.empty(points.shape[0])
+    for n in range(points.shape[0]):
+        x, y, z = points[n, 0], points[n, 1], points[n, 2]
+        out[n] = grid_bound(x, y, z, g_origin, g_spacing, g_shape, g_dist, g_slack)
+    return out
+
+
 @njit(cache=True)
 def _far_from_grid(stack, e, reach, g_origin, g_spacing, g_shape, g_dist, g_slack):
     """Whether the grid proves env ``e``'s ball of segments beyond ``reach`` of every solid:
-    the ball around the mean of the midpoints, the grid bound at its nearest node."""
+    the ball around the mean of the midpoints, the grid bound at its centre."""
     steps = stack.shape[0] - 1
     cx = cy = cz = 0.0
     for s in range(steps):
@@ -117,14 +141,7 @@ def _far_from_grid(stack, e, reach, g_origin, g_spacing, g_shape, g_dist, g_slac
             m2 += m * m
         extent = max(extent, math.sqrt(m2) + 0.5 * math.sqrt(d2))
     extent = extent * (1 + SLACK) + SLACK
-    flat, d2 = 0, 0.0
-    for k, c in ((0, cx), (1, cy), (2, cz)):
-        u = (c - g_origin[k]) / g_spacing
-        i = min(max(np.rint(u), 0.0), g_shape[k] - 1.0)
-        d = (u - i) * g_spacing
-        d2 += d * d
-        flat = flat * g_shape[k] + int(i)
-    bound = g_dist[flat] - math.sqrt(d2) - (g_slack + ROUNDING_M)
+    bound = grid_bound(cx, cy, cz, g_origin, g_spacing, g_shape, g_dist, g_slack)
     return bound - extent > reach
 
 
@@ -174,6 +191,13 @@ def _gate_candidates(t, col, seg, length, reach, kinds, params, ends, k):
     return k
 
 
+@njit(cache=True, inline="always")
+def box_axis(rot, j, e, i, vx, vy, vz):
+    """Component ``i`` of R^T v in the frame of box ``j`` of env ``e`` (``rot`` the
+    rotation of :attr:`TrackBatch.box_columns`)."""
+    return rot[0, i, j, e] * vx + rot[1, i, j, e] * vy + rot[2, i, j, e] * vz
+
+
 @njit(cache=True)
 def _box_candidate(center, half, rot, j, e, seg, kinds, params, ends, k):
     """Append box ``j`` of env ``e`` in its own frame: R^T (p - c)."""
@@ -182,8 +206,7 @@ def _box_candidate(center, half, rot, j, e, seg, kinds, params, ends, k):
         uy = seg[3 * end + 1] - center[1, j, e]
         uz = seg[3 * end + 2] - center[2, j, e]
         for i in range(3):
-            r = rot[:, i, j, e]
-            ends[k, 3 * end + i] = r[0] * ux + r[1] * uy + r[2] * uz
+            ends[k, 3 * end + i] = box_axis(rot, j, e, i, ux, uy, uz)
     kinds[k] = BOX
     params[k, 0], params[k, 1], params[k, 2] = half[0, j, e], half[1, j, e], half[2, j, e]
     return k + 1
